@@ -1,0 +1,123 @@
+//! SPH smoothing kernels (stateless apart from their support radius).
+//!
+//! Convention: `h` is the *support radius* (the kernel vanishes for `r >= h`), as in
+//! SPlisHSPlasH. splat uses `h = 4 r` for particles of radius `r` sampled on a lattice of
+//! spacing `2 r`. Gradients are returned through [`Kernel::grad_factor`], the scalar
+//! `(dW/dr) / r`, so that `grad_i W_ij = grad_factor(|x_ij|) * x_ij` with `x_ij = x_i - x_j`.
+
+mod cubic_spline;
+mod wendland_c2;
+
+use crate::Vec3;
+
+/// Which kernel function to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KernelKind {
+    /// Cubic B-spline (Monaghan & Lattanzio 1985), normalised for 3D.
+    CubicSpline,
+    /// Wendland C2 (Wendland 1995), normalised for 3D.
+    WendlandC2,
+}
+
+/// A kernel of a given kind and support radius `h` [m], with its normalisation precomputed.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernel {
+    kind: KernelKind,
+    h: f64,
+    inv_h: f64,
+    /// Normalisation of W [m^-3].
+    norm: f64,
+    /// Normalisation of the gradient factor [m^-5].
+    grad_norm: f64,
+}
+
+impl Kernel {
+    /// A kernel of `kind` with support radius `h` [m] (`h > 0`).
+    pub fn new(kind: KernelKind, h: f64) -> Self {
+        let (norm, grad_norm) = match kind {
+            KernelKind::CubicSpline => cubic_spline::norms(h),
+            KernelKind::WendlandC2 => wendland_c2::norms(h),
+        };
+        Self {
+            kind,
+            h,
+            inv_h: 1.0 / h,
+            norm,
+            grad_norm,
+        }
+    }
+
+    /// The kernel kind.
+    pub fn kind(&self) -> KernelKind {
+        self.kind
+    }
+
+    /// Support radius h [m].
+    pub fn support_radius(&self) -> f64 {
+        self.h
+    }
+
+    /// W(r) [m^-3] for a distance r >= 0 [m].
+    #[inline(always)]
+    pub fn w(&self, r: f64) -> f64 {
+        if r >= self.h {
+            return 0.0;
+        }
+        let q = r * self.inv_h;
+        match self.kind {
+            KernelKind::CubicSpline => self.norm * cubic_spline::shape(q),
+            KernelKind::WendlandC2 => self.norm * wendland_c2::shape(q),
+        }
+    }
+
+    /// W(0) [m^-3].
+    #[inline(always)]
+    pub fn w_zero(&self) -> f64 {
+        self.norm
+    }
+
+    /// (dW/dr)/r [m^-5] at distance r [m]; finite at r = 0 (its limit, or 0 where the limit
+    /// diverges in direction only), zero for r >= h.
+    #[inline(always)]
+    pub fn grad_factor(&self, r: f64) -> f64 {
+        if r >= self.h {
+            return 0.0;
+        }
+        let q = r * self.inv_h;
+        match self.kind {
+            KernelKind::CubicSpline => self.grad_norm * cubic_spline::grad_shape(q),
+            KernelKind::WendlandC2 => self.grad_norm * wendland_c2::grad_shape(q),
+        }
+    }
+
+    /// grad_i W(x_i - x_j) [m^-4] for `xij = x_i - x_j`.
+    #[inline(always)]
+    pub fn grad(&self, xij: Vec3) -> Vec3 {
+        xij * self.grad_factor(xij.norm())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gradient_factor_matches_finite_difference() {
+        for kind in [KernelKind::CubicSpline, KernelKind::WendlandC2] {
+            let k = Kernel::new(kind, 0.1);
+            for i in 1..99 {
+                let r = 0.001 * i as f64;
+                let e = 1e-7;
+                let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+                let an = k.grad_factor(r) * r;
+                assert!(
+                    (fd - an).abs() <= 1e-5 * k.w_zero() / 0.1,
+                    "{kind:?} r={r} {fd} {an}"
+                );
+            }
+            assert_eq!(k.w(0.1), 0.0);
+            assert_eq!(k.grad_factor(0.1), 0.0);
+            assert_eq!(k.w(0.2), 0.0);
+        }
+    }
+}

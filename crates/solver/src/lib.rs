@@ -1,0 +1,35 @@
+//! splat-solver: the SPH solver core of splat.
+//!
+//! It knows nothing of case files, metrics or reports: the runner (package `splat`) builds a
+//! [`state::ParticleSet`] and wall particles, chooses models, and drives
+//! [`pipeline::Solver`]. SI units throughout.
+
+pub mod boundary;
+pub mod domain;
+pub mod kernel;
+pub mod model;
+pub mod neighbour;
+pub mod par;
+pub mod pipeline;
+pub mod sampling;
+pub mod stage;
+pub mod state;
+
+/// 3-vector of f64 used for every position, velocity and acceleration.
+pub type Vec3 = nalgebra::Vector3<f64>;
+
+/// Errors of the solver (values, never panics or prints).
+#[derive(Debug, thiserror::Error)]
+pub enum SolverError {
+    /// The scene cannot be simulated as set up.
+    #[error("invalid set-up: {0}")]
+    Setup(String),
+    /// A model failed.
+    #[error("{model}: {message}")]
+    Model {
+        /// Model name.
+        model: &'static str,
+        /// What went wrong.
+        message: String,
+    },
+}

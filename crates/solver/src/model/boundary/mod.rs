@@ -1,0 +1,3 @@
+//! Boundary handling.
+
+pub mod akinci2012;

@@ -1,0 +1,5 @@
+//! Published SPH methods, one file per paper.
+
+pub mod boundary;
+pub mod pressure;
+pub mod xsph_monaghan1989;

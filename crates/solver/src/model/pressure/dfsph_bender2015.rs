@@ -1,0 +1,359 @@
+//! Divergence-free SPH (DFSPH).
+//!
+//! J. Bender and D. Koschier, "Divergence-free smoothed particle hydrodynamics", ACM
+//! SIGGRAPH/Eurographics Symposium on Computer Animation (2015) 147-155,
+//! doi:10.1145/2786784.2786796; and "Divergence-free SPH for incompressible and viscous
+//! fluids", IEEE TVCG 23(3) (2017) 1193-1206, doi:10.1109/TVCG.2016.2578335.
+//!
+//! Densities are normalised, rho^_i = rho_i / rho0_i = sum_j V_j W_ij + sum_k V_k W_ik
+//! (V_j rest volumes, V_k Akinci boundary volumes). The stiffness kappa_i [m^2/s^2] equals
+//! rho0 p_i / rho_i^2, so the pressure acceleration is
+//! a_i = -sum_j V_j (kappa_i + kappa_j) grad W_ij - sum_k V_k kappa_i grad W_ik (Eq. 10 of
+//! Akinci 2012 for the wall term). (Mirroring the pressure onto walls, 2 kappa_i, was tried
+//! and left a standing column less stable in our tests.) Both solvers are Jacobi iterations with the DFSPH
+//! factor alpha_i (Eq. 8 of the 2017 paper) acting on the compressive part of the error only
+//! (the free-surface clamp: pressure never pulls), warm started from half of the previous
+//! step's stiffness.
+
+use crate::Vec3;
+use crate::domain::Domain;
+use crate::kernel::Kernel;
+use crate::neighbour::Neighbours;
+use crate::par;
+use crate::state::Phase;
+
+/// Particles with fewer neighbours than this are not corrected by the divergence solver
+/// (they sit at a free surface with a deficient kernel support; SPlisHSPlasH uses 20 in 3D).
+pub const MIN_DIVERGENCE_NEIGHBOURS: usize = 20;
+
+/// Tolerances and iteration bounds.
+#[derive(Clone, Copy, Debug)]
+pub struct DfsphParams {
+    /// Average relative density error at which the constant-density solve stops [-].
+    pub density_tolerance: f64,
+    /// Average relative density change per step at which the divergence solve stops [-].
+    pub divergence_tolerance: f64,
+    /// Iteration cap for each solve.
+    pub max_iterations: u32,
+    /// Minimum constant-density iterations.
+    pub min_density_iterations: u32,
+    /// Minimum divergence iterations.
+    pub min_divergence_iterations: u32,
+}
+
+impl Default for DfsphParams {
+    fn default() -> Self {
+        Self {
+            density_tolerance: 1e-4,
+            divergence_tolerance: 1e-3,
+            max_iterations: 100,
+            min_density_iterations: 2,
+            min_divergence_iterations: 1,
+        }
+    }
+}
+
+/// Outcome of one solve.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SolveInfo {
+    /// Iterations performed.
+    pub iterations: u32,
+    /// Final average error [-].
+    pub avg_error: f64,
+    /// Whether the tolerance was met within the cap.
+    pub converged: bool,
+}
+
+/// Read-only view of what the pressure terms need.
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    pub x: &'a [Vec3],
+    pub rest_volume: &'a [f64],
+    pub phase: &'a [Phase],
+    pub nb: &'a Neighbours,
+    pub bx: &'a [Vec3],
+    pub bvol: &'a [f64],
+    pub domain: &'a Domain,
+    pub kernel: &'a Kernel,
+}
+
+impl View<'_> {
+    #[inline(always)]
+    fn grad(&self, i: usize, xj: &Vec3, gf: f64) -> Vec3 {
+        self.domain.delta(&self.x[i], xj) * gf
+    }
+
+    /// Predicted relative density change rate sum_j V_j (v_i - v_j) . grad W_ij (+ boundary,
+    /// at rest) [1/s].
+    #[inline(always)]
+    fn divergence(&self, i: usize, v: &[Vec3]) -> f64 {
+        let (js, gs) = self.nb.fluid.of(i);
+        let vi = v[i];
+        let mut d = 0.0;
+        for (&j, &gf) in js.iter().zip(gs) {
+            let j = j as usize;
+            d += self.rest_volume[j] * (vi - v[j]).dot(&self.grad(i, &self.x[j], gf));
+        }
+        let (ks, gs) = self.nb.boundary.of(i);
+        for (&k, &gf) in ks.iter().zip(gs) {
+            let k = k as usize;
+            d += self.bvol[k] * vi.dot(&self.grad(i, &self.bx[k], gf));
+        }
+        d
+    }
+
+    /// Velocity change -dt [sum_j V_j (dk_i + dk_j) grad W_ij + sum_k V_k dk_i grad W_ik].
+    #[inline(always)]
+    fn pressure_kick(&self, i: usize, dk: &[f64], dt: f64) -> Vec3 {
+        let (js, gs) = self.nb.fluid.of(i);
+        let ki = dk[i];
+        let mut a = Vec3::zeros();
+        for (&j, &gf) in js.iter().zip(gs) {
+            let j = j as usize;
+            // Rigid neighbours act like walls (one kappa_i term).
+            let kj = if self.phase[j] == Phase::Fluid {
+                dk[j]
+            } else {
+                0.0
+            };
+            a += self.grad(i, &self.x[j], gf) * (self.rest_volume[j] * (ki + kj));
+        }
+        if ki != 0.0 {
+            let (ks, gs) = self.nb.boundary.of(i);
+            for (&k, &gf) in ks.iter().zip(gs) {
+                let k = k as usize;
+                a += self.grad(i, &self.bx[k], gf) * (self.bvol[k] * ki);
+            }
+        }
+        -dt * a
+    }
+}
+
+/// Density rho_i [kg/m^3] of every particle.
+pub fn compute_density(view: &View, rest_density: &[f64], density: &mut [f64]) {
+    let k = view.kernel;
+    par::for_each(density, |i, d| {
+        let mut s = view.rest_volume[i] * k.w_zero();
+        for &j in view.nb.fluid.of(i).0 {
+            let j = j as usize;
+            s += view.rest_volume[j] * k.w(view.domain.delta(&view.x[i], &view.x[j]).norm());
+        }
+        for &b in view.nb.boundary.of(i).0 {
+            let b = b as usize;
+            s += view.bvol[b] * k.w(view.domain.delta(&view.x[i], &view.bx[b]).norm());
+        }
+        *d = rest_density[i] * s;
+    });
+}
+
+/// DFSPH factor alpha_i [m^2]: the inverse of the diagonal of the pressure system,
+/// 1 / (|G_f + G_b|^2 + sum_j |V_j grad W_ij|^2) with G_f = sum_j V_j grad W_ij over moving
+/// neighbours and G_b over walls and rigid neighbours (Eq. 8 of Bender & Koschier 2017 in
+/// volume form). Zero for isolated particles.
+pub fn compute_factor(view: &View, alpha: &mut [f64]) {
+    let h = view.kernel.support_radius();
+    let eps = 1e-9 / (h * h);
+    par::for_each(alpha, |i, a| {
+        *a = 0.0;
+        if view.phase[i] != Phase::Fluid {
+            return;
+        }
+        let mut g_f = Vec3::zeros();
+        let mut g_b = Vec3::zeros();
+        let mut s = 0.0;
+        let (js, gs) = view.nb.fluid.of(i);
+        for (&j, &gf) in js.iter().zip(gs) {
+            let j = j as usize;
+            let gj = view.grad(i, &view.x[j], gf) * view.rest_volume[j];
+            if view.phase[j] == Phase::Fluid {
+                g_f += gj;
+                s += gj.norm_squared();
+            } else {
+                g_b += gj;
+            }
+        }
+        let (ks, gs) = view.nb.boundary.of(i);
+        for (&k, &gf) in ks.iter().zip(gs) {
+            let k = k as usize;
+            g_b += view.grad(i, &view.bx[k], gf) * view.bvol[k];
+        }
+        let denom = (g_f + g_b).norm_squared() + s;
+        if denom > eps {
+            *a = 1.0 / denom;
+        }
+    });
+}
+
+/// Per-particle buffers reused between steps.
+#[derive(Default, Debug)]
+pub struct Scratch {
+    /// DFSPH factor [m^2].
+    pub alpha: Vec<f64>,
+    /// Stiffness increment not yet applied [m^2/s^2].
+    dk: Vec<f64>,
+}
+
+impl Scratch {
+    /// Sizes the buffers for n particles.
+    pub fn resize(&mut self, n: usize) {
+        self.alpha.resize(n, 0.0);
+        self.dk.resize(n, 0.0);
+    }
+}
+
+/// Which of the two DFSPH solves.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// Algorithm 2 (2017): make the velocity field divergence-free; source dt * div.
+    Divergence,
+    /// Algorithm 3 (2017): predicted density rho^ + dt * div equals 1.
+    Density,
+}
+
+/// Divergence-free solve (Alg. 2 of Bender & Koschier 2017), after the neighbour search.
+/// `kappa_v` carries the warm start (half of last step's value is reused where compressing).
+#[allow(clippy::too_many_arguments)]
+pub fn divergence_solve(
+    view: &View,
+    params: &DfsphParams,
+    dt: f64,
+    density: &[f64],
+    rest_density: &[f64],
+    v: &mut [Vec3],
+    kappa_v: &mut [f64],
+    scratch: &mut Scratch,
+) -> SolveInfo {
+    solve(
+        view,
+        Kind::Divergence,
+        params.divergence_tolerance,
+        params.min_divergence_iterations,
+        params.max_iterations,
+        dt,
+        density,
+        rest_density,
+        v,
+        kappa_v,
+        scratch,
+    )
+}
+
+/// Constant-density solve (Alg. 3 of Bender & Koschier 2017), after the velocity prediction.
+/// `kappa` carries the warm start and, on return, the stiffness of this step.
+#[allow(clippy::too_many_arguments)]
+pub fn density_solve(
+    view: &View,
+    params: &DfsphParams,
+    dt: f64,
+    density: &[f64],
+    rest_density: &[f64],
+    v: &mut [Vec3],
+    kappa: &mut [f64],
+    scratch: &mut Scratch,
+) -> SolveInfo {
+    solve(
+        view,
+        Kind::Density,
+        params.density_tolerance,
+        params.min_density_iterations,
+        params.max_iterations,
+        dt,
+        density,
+        rest_density,
+        v,
+        kappa,
+        scratch,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve(
+    view: &View,
+    kind: Kind,
+    tol: f64,
+    min_iter: u32,
+    max_iter: u32,
+    dt: f64,
+    density: &[f64],
+    rest_density: &[f64],
+    v: &mut [Vec3],
+    kappa: &mut [f64],
+    scratch: &mut Scratch,
+) -> SolveInfo {
+    let nfluid = view.phase.iter().filter(|&&p| p == Phase::Fluid).count();
+    if nfluid == 0 {
+        return SolveInfo {
+            iterations: 0,
+            avg_error: 0.0,
+            converged: true,
+        };
+    }
+    let alpha = &scratch.alpha;
+    let dk = &mut scratch.dk;
+    // Predicted error of particle i with the current velocities: rho^* - 1 for the density
+    // solve, dt * (D rho^/Dt) for the divergence solve; None where the particle is skipped.
+    let error = |i: usize, v: &[Vec3]| -> Option<f64> {
+        if view.phase[i] != Phase::Fluid {
+            return None;
+        }
+        match kind {
+            Kind::Density => Some(density[i] / rest_density[i] + dt * view.divergence(i, v) - 1.0),
+            Kind::Divergence => {
+                if view.nb.fluid.count(i) + view.nb.boundary.count(i) < MIN_DIVERGENCE_NEIGHBOURS {
+                    None
+                } else {
+                    Some(dt * view.divergence(i, v))
+                }
+            }
+        }
+    };
+    let inv_dt2 = 1.0 / (dt * dt);
+    // Warm start (Sect. 4.3 of the 2017 paper, as in SPlisHSPlasH): half of last step's
+    // stiffness, only where the particle is being compressed.
+    {
+        let vv = &*v;
+        par::for_each(dk, |i, d| {
+            *d = match error(i, vv) {
+                Some(e) if e > 0.0 => 0.5 * kappa[i].max(0.0),
+                _ => 0.0,
+            };
+        });
+    }
+    kappa.iter_mut().for_each(|k| *k = 0.0);
+    let apply = |v: &mut [Vec3], kappa: &mut [f64], dk: &[f64]| {
+        par::for_each(v, |i, vi| {
+            if view.phase[i] == Phase::Fluid {
+                *vi += view.pressure_kick(i, dk, dt);
+            }
+        });
+        for i in 0..kappa.len() {
+            kappa[i] += dk[i];
+        }
+    };
+    // Jacobi step on the compressive part of the error only (pressure never pulls): the
+    // increment alpha_i e_i / dt^2 (Eqs. 9 and 12 of the 2017 paper); returns max(e_i, 0).
+    let update = |i: usize, v: &[Vec3], dki: &mut f64| -> f64 {
+        let e = error(i, v).unwrap_or(0.0).max(0.0);
+        *dki = e * alpha[i] * inv_dt2;
+        e
+    };
+    if dk.iter().any(|&k| k != 0.0) {
+        apply(v, kappa, dk);
+    }
+    let mut err = {
+        let vv = &*v;
+        par::for_each_sum(dk, |i, d| update(i, vv, d)) / nfluid as f64
+    };
+    let mut iterations = 0;
+    while (iterations < min_iter || err > tol) && iterations < max_iter {
+        apply(v, kappa, dk);
+        let vv = &*v;
+        err = par::for_each_sum(dk, |i, d| update(i, vv, d)) / nfluid as f64;
+        iterations += 1;
+    }
+    SolveInfo {
+        iterations,
+        avg_error: err,
+        converged: err <= tol,
+    }
+}

@@ -1,0 +1,3 @@
+//! Pressure solvers.
+
+pub mod dfsph_bender2015;

@@ -1,0 +1,245 @@
+//! Uniform cell grid over a sparse set of occupied cells.
+//!
+//! Points are binned into cells of edge >= the support radius, sorted by the Z-order key of
+//! their cell (unique (key, index) pairs, so the order is deterministic), and occupied cells
+//! are found through an open-addressing hash table. Memory grows with the number of
+//! occupied cells, not with the domain volume, so splashes far from the splat cost nothing.
+
+use super::zorder::morton;
+use crate::Vec3;
+use crate::domain::Domain;
+use rayon::prelude::*;
+
+/// Offset that maps signed cell coordinates into the 21-bit Morton range.
+const OFFSET: i64 = 1 << 20;
+const MAX_COORD: i64 = (1 << 21) - 1;
+const EMPTY: u64 = u64::MAX;
+
+/// How positions map to cells; shared by every grid of one simulation.
+#[derive(Clone, Copy, Debug)]
+pub struct GridSpec {
+    origin: Vec3,
+    inv_cell: Vec3,
+    /// Number of cells along a periodic axis (None: not periodic).
+    wrap: [Option<i64>; 3],
+}
+
+impl GridSpec {
+    /// Cells of edge >= `h` over `domain`. Along a periodic axis the edge is stretched so that
+    /// a whole number (at least 3) of cells spans the domain.
+    pub fn new(domain: &Domain, h: f64) -> Result<Self, String> {
+        let size = domain.size();
+        // Pad the edge so that rounding in the cell index can never put two points closer
+        // than h two cells apart.
+        let mut inv_cell = Vec3::repeat(1.0 / (h * (1.0 + 1e-8)));
+        let mut wrap = [None; 3];
+        for k in 0..3 {
+            if domain.periodic[k] {
+                // Accept lengths a rounding error short of a whole number of cells; the
+                // stretched edge is then >= h (1 - 1e-12).
+                let n = (size[k] / h * (1.0 + 1e-12)).floor() as i64;
+                if n < 3 {
+                    return Err(format!(
+                        "periodic axis {k} is {:.3e} m long, shorter than 3 support radii ({:.3e} m)",
+                        size[k],
+                        3.0 * h
+                    ));
+                }
+                inv_cell[k] = n as f64 / size[k];
+                wrap[k] = Some(n);
+            }
+        }
+        Ok(Self {
+            origin: domain.min,
+            inv_cell,
+            wrap,
+        })
+    }
+
+    /// Integer cell coordinates of a position.
+    #[inline(always)]
+    pub fn cell(&self, x: &Vec3) -> [i64; 3] {
+        let mut c = [0i64; 3];
+        for (k, ck) in c.iter_mut().enumerate() {
+            let v = ((x[k] - self.origin[k]) * self.inv_cell[k]).floor() as i64;
+            *ck = match self.wrap[k] {
+                Some(n) => v.rem_euclid(n),
+                None => v,
+            };
+        }
+        c
+    }
+
+    /// Key of a cell, applying periodic wrap; coordinates beyond the 21-bit range clamp.
+    #[inline(always)]
+    pub fn key(&self, c: [i64; 3]) -> u64 {
+        let mut u = [0u64; 3];
+        for k in 0..3 {
+            let v = match self.wrap[k] {
+                Some(n) => c[k].rem_euclid(n),
+                None => c[k],
+            };
+            u[k] = (v + OFFSET).clamp(0, MAX_COORD) as u64;
+        }
+        morton(u)
+    }
+
+    /// Keys of the 27 cells around cell `c` (itself included).
+    #[inline]
+    pub fn neighbour_keys(&self, c: [i64; 3]) -> [u64; 27] {
+        let mut out = [0u64; 27];
+        let mut n = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    out[n] = self.key([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    n += 1;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Points binned by cell. Rebuilt with [`CellGrid::build`], reusing its buffers.
+#[derive(Default, Debug, Clone)]
+pub struct CellGrid {
+    /// (cell key, point index), sorted.
+    sorted: Vec<(u64, u32)>,
+    /// Key of each occupied cell, ascending.
+    cell_key: Vec<u64>,
+    /// Cell coordinates of each occupied cell.
+    cell_coord: Vec<[i64; 3]>,
+    /// Start of each cell's run in `sorted` (one extra entry at the end).
+    cell_start: Vec<u32>,
+    /// Cell index of each point.
+    point_cell: Vec<u32>,
+    /// Open-addressing table: (key, cell index); key EMPTY marks a free slot.
+    table: Vec<(u64, u32)>,
+    mask: usize,
+}
+
+impl CellGrid {
+    /// Bins `x` into cells.
+    pub fn build(&mut self, spec: &GridSpec, x: &[Vec3]) {
+        let n = x.len();
+        self.sorted.resize(n, (0, 0));
+        self.sorted
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, s)| *s = (spec.key(spec.cell(&x[i])), i as u32));
+        self.sorted.par_sort_unstable();
+
+        self.cell_key.clear();
+        self.cell_coord.clear();
+        self.cell_start.clear();
+        self.point_cell.resize(n, 0);
+        for (s, &(key, i)) in self.sorted.iter().enumerate() {
+            if self.cell_key.last() != Some(&key) {
+                self.cell_key.push(key);
+                self.cell_coord.push(spec.cell(&x[i as usize]));
+                self.cell_start.push(s as u32);
+            }
+            self.point_cell[i as usize] = (self.cell_key.len() - 1) as u32;
+        }
+        self.cell_start.push(n as u32);
+
+        let cap = (2 * self.cell_key.len()).next_power_of_two().max(16);
+        self.table.clear();
+        self.table.resize(cap, (EMPTY, 0));
+        self.mask = cap - 1;
+        for (c, &key) in self.cell_key.iter().enumerate() {
+            let mut slot = hash(key) & self.mask;
+            while self.table[slot].0 != EMPTY {
+                slot = (slot + 1) & self.mask;
+            }
+            self.table[slot] = (key, c as u32);
+        }
+    }
+
+    /// Index of the occupied cell with `key`, if any.
+    #[inline]
+    pub fn find(&self, key: u64) -> Option<u32> {
+        if self.table.is_empty() {
+            return None;
+        }
+        let mut slot = hash(key) & self.mask;
+        loop {
+            let (k, c) = self.table[slot];
+            if k == key {
+                return Some(c);
+            }
+            if k == EMPTY {
+                return None;
+            }
+            slot = (slot + 1) & self.mask;
+        }
+    }
+
+    /// Number of occupied cells.
+    pub fn cells(&self) -> usize {
+        self.cell_key.len()
+    }
+
+    /// Coordinates of occupied cell `c`.
+    pub fn cell_coord(&self, c: u32) -> [i64; 3] {
+        self.cell_coord[c as usize]
+    }
+
+    /// Cell index of point `i`.
+    #[inline]
+    pub fn cell_of(&self, i: usize) -> u32 {
+        self.point_cell[i]
+    }
+
+    /// (key, index) entries of cell `c`.
+    #[inline]
+    pub fn points_in(&self, c: u32) -> &[(u64, u32)] {
+        let c = c as usize;
+        &self.sorted[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
+    }
+
+    /// Point indices in Z-order of their cells (a permutation of 0..n).
+    pub fn z_order(&self) -> impl Iterator<Item = u32> + '_ {
+        self.sorted.iter().map(|&(_, i)| i)
+    }
+
+    /// Occupied cells of `self` around each occupied cell of `of` (u32::MAX where none),
+    /// written into `out` (one row per cell of `of`).
+    pub fn neighbour_cells_of(&self, spec: &GridSpec, of: &CellGrid, out: &mut Vec<[u32; 27]>) {
+        out.resize(of.cells(), [u32::MAX; 27]);
+        out.par_iter_mut().enumerate().for_each(|(c, row)| {
+            let keys = spec.neighbour_keys(of.cell_coord[c]);
+            for (r, k) in row.iter_mut().zip(keys) {
+                *r = self.find(k).unwrap_or(u32::MAX);
+            }
+            // Beyond the key range cells clamp onto each other: drop repeated cells.
+            let c0 = of.cell_coord[c];
+            if c0
+                .iter()
+                .any(|&v| v + OFFSET <= 0 || v + OFFSET >= MAX_COORD)
+            {
+                for a in 1..27 {
+                    if row[..a].contains(&row[a]) {
+                        row[a] = u32::MAX;
+                    }
+                }
+            }
+        });
+    }
+
+    /// Bytes held by the grid's buffers.
+    pub fn heap_bytes(&self) -> usize {
+        self.sorted.capacity() * 16
+            + self.cell_key.capacity() * 8
+            + self.cell_coord.capacity() * 24
+            + self.cell_start.capacity() * 4
+            + self.point_cell.capacity() * 4
+            + self.table.capacity() * 16
+    }
+}
+
+#[inline(always)]
+fn hash(key: u64) -> usize {
+    (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 20) as usize
+}

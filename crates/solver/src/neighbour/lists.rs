@@ -1,0 +1,72 @@
+//! Compact neighbour lists: per particle, the neighbour indices and the kernel gradient
+//! factor (dW/dr)/r of each pair, stored in fixed chunks of particles so that chunks are
+//! filled in parallel without a counting pass and without reallocating between steps.
+
+use crate::par::CHUNK;
+
+/// One chunk's lists in CSR form.
+#[derive(Default, Debug, Clone)]
+pub struct ChunkLists {
+    /// Start of each particle's run (len = particles in chunk + 1).
+    pub offsets: Vec<u32>,
+    /// Neighbour indices.
+    pub index: Vec<u32>,
+    /// (dW/dr)/r [m^-5] of each pair.
+    pub grad_factor: Vec<f64>,
+}
+
+impl ChunkLists {
+    /// Empties the chunk, keeping its capacity.
+    pub fn clear(&mut self) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.index.clear();
+        self.grad_factor.clear();
+    }
+
+    /// Closes the current particle's run.
+    #[inline]
+    pub fn finish_particle(&mut self) {
+        self.offsets.push(self.index.len() as u32);
+    }
+}
+
+/// Neighbour lists of every particle of a set (against some other, or the same, set).
+#[derive(Default, Debug, Clone)]
+pub struct NeighbourLists {
+    pub(crate) chunks: Vec<ChunkLists>,
+}
+
+impl NeighbourLists {
+    /// Neighbours of particle `i`: (indices, gradient factors).
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> (&[u32], &[f64]) {
+        let c = &self.chunks[i / CHUNK];
+        let l = i % CHUNK;
+        let (a, b) = (c.offsets[l] as usize, c.offsets[l + 1] as usize);
+        (&c.index[a..b], &c.grad_factor[a..b])
+    }
+
+    /// Number of neighbours of particle `i`.
+    #[inline]
+    pub fn count(&self, i: usize) -> usize {
+        let c = &self.chunks[i / CHUNK];
+        let l = i % CHUNK;
+        (c.offsets[l + 1] - c.offsets[l]) as usize
+    }
+
+    /// Total number of stored pairs.
+    pub fn pairs(&self) -> usize {
+        self.chunks.iter().map(|c| c.index.len()).sum()
+    }
+
+    /// Bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.chunks
+            .iter()
+            .map(|c| {
+                c.offsets.capacity() * 4 + c.index.capacity() * 4 + c.grad_factor.capacity() * 8
+            })
+            .sum()
+    }
+}

@@ -1,0 +1,116 @@
+//! Deterministic parallel loops.
+//!
+//! Every per-particle result goes to its own slot; every reduction is split into fixed chunks
+//! of [`CHUNK`] items whose partial results are combined in chunk order, so results do not
+//! depend on the number of threads or on how rayon schedules work.
+
+use rayon::prelude::*;
+
+/// Items per work chunk (fixed: reductions depend on it, threads do not).
+pub const CHUNK: usize = 512;
+
+/// `f(i, &mut out[i])` for every i, in parallel.
+pub fn for_each<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) + Sync) {
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            let base = c * CHUNK;
+            for (k, o) in chunk.iter_mut().enumerate() {
+                f(base + k, o);
+            }
+        });
+}
+
+/// Like [`for_each`], and returns the sum of the values `f` returns, combined in a fixed order.
+pub fn for_each_sum<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + Sync) -> f64 {
+    let partial: Vec<f64> = out
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let base = c * CHUNK;
+            let mut s = 0.0;
+            for (k, o) in chunk.iter_mut().enumerate() {
+                s += f(base + k, o);
+            }
+            s
+        })
+        .collect();
+    partial.iter().sum()
+}
+
+/// Sum of `f(i)` over `0..n`, in fixed chunks combined in order.
+pub fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let chunks = n.div_ceil(CHUNK);
+    let partial: Vec<f64> = (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut s = 0.0;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                s += f(i);
+            }
+            s
+        })
+        .collect();
+    partial.iter().sum()
+}
+
+/// Maximum of `f(i)` over `0..n` (order-independent); `f64::NEG_INFINITY` when n = 0.
+/// NaN values propagate (a NaN anywhere gives NaN) so that blow-ups are never hidden.
+pub fn max(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let chunks = n.div_ceil(CHUNK);
+    (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut m = f64::NEG_INFINITY;
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                m = nan_max(m, f(i));
+            }
+            m
+        })
+        .reduce(|| f64::NEG_INFINITY, nan_max)
+}
+
+#[inline]
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sums_do_not_depend_on_thread_count() {
+        let n = 100_003;
+        let f = |i: usize| ((i as f64) * 0.37).sin() * 1e-3 + 1.0 / (1.0 + i as f64);
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let a = one.install(|| sum(n, f));
+        let b = two.install(|| sum(n, f));
+        assert_eq!(a.to_bits(), b.to_bits());
+        let mut out = vec![0.0; n];
+        let c = two.install(|| {
+            for_each_sum(&mut out, |i, o| {
+                *o = f(i);
+                *o
+            })
+        });
+        assert_eq!(a.to_bits(), c.to_bits());
+    }
+
+    #[test]
+    fn max_propagates_nan() {
+        assert!(max(10_000, |i| if i == 7777 { f64::NAN } else { i as f64 }).is_nan());
+        assert_eq!(max(10_000, |i| i as f64), 9999.0);
+    }
+}

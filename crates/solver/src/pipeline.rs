@@ -1,0 +1,426 @@
+//! The step pipeline and time-step control.
+//!
+//! One step follows Algorithm 1 of Bender & Koschier 2017 (as in SPlisHSPlasH's
+//! TimeStepDFSPH): neighbour search; densities and DFSPH factors; divergence-free solve;
+//! time step from the CFL condition; non-pressure accelerations (gravity, `Force` stages);
+//! velocity prediction; `Velocity` stages; constant-density solve; position update;
+//! `PostStep` stages. The solver owns iteration and timing; models only say what happens to
+//! particle i.
+
+use crate::SolverError;
+use crate::Vec3;
+use crate::boundary::BoundarySet;
+use crate::domain::Domain;
+use crate::kernel::{Kernel, KernelKind};
+use crate::model::pressure::dfsph_bender2015::{self as dfsph, DfsphParams, SolveInfo};
+use crate::neighbour::{GridSpec, Neighbours};
+use crate::par;
+use crate::stage::{Slot, Stage, StageContext, StageReport};
+use crate::state::{ParticleSet, PermuteScratch, Phase};
+use std::time::Instant;
+
+/// The pressure solver's view of a [`Solver`], borrowing fields (not `self`) so that the
+/// velocities and warm-start stiffnesses stay mutably borrowable beside it.
+macro_rules! view {
+    ($s:ident) => {
+        dfsph::View {
+            x: &$s.particles.x,
+            rest_volume: &$s.particles.rest_volume,
+            phase: &$s.particles.phase,
+            nb: &$s.neighbours,
+            bx: &$s.boundary.x,
+            bvol: &$s.boundary.volume,
+            domain: &$s.domain,
+            kernel: &$s.kernel,
+        }
+    };
+}
+
+/// Solver settings (SI units).
+#[derive(Clone, Copy, Debug)]
+pub struct SolverParams {
+    /// Kernel function.
+    pub kernel: KernelKind,
+    /// Particle radius r [m]; lattice spacing 2r, support radius 4r.
+    pub particle_radius: f64,
+    /// CFL factor lambda: dt = lambda * 2r / v_max [-].
+    pub cfl_factor: f64,
+    /// Lower bound of the time step [s].
+    pub dt_min: f64,
+    /// Upper bound of the time step [s].
+    pub dt_max: f64,
+    /// First time step [s] (None: from the CFL condition).
+    pub dt_initial: Option<f64>,
+    /// Fixed time step [s] overriding the CFL control (benchmarks).
+    pub dt_fixed: Option<f64>,
+    /// DFSPH tolerances and iteration bounds.
+    pub dfsph: DfsphParams,
+    /// Whether the divergence-free solve runs.
+    pub divergence_solver: bool,
+    /// Steps between Z-order reorderings.
+    pub reorder_interval: u32,
+    /// Gravitational acceleration [m/s^2].
+    pub gravity: Vec3,
+}
+
+/// Wall particles to build a [`BoundarySet`] from.
+#[derive(Clone, Debug, Default)]
+pub struct WallParticles {
+    /// Positions [m].
+    pub x: Vec<Vec3>,
+    /// Wall index of each particle.
+    pub wall: Vec<u16>,
+    /// Volume [m^3] of each, or None for the Akinci 2012 volume.
+    pub volume: Vec<Option<f64>>,
+}
+
+impl WallParticles {
+    /// Appends the particles of wall `wall`; `akinci` replaces their lattice volumes by
+    /// Akinci volumes.
+    pub fn push(&mut self, wall: u16, sample: crate::sampling::WallSample, akinci: bool) {
+        self.wall.extend(std::iter::repeat_n(wall, sample.x.len()));
+        self.volume.extend(
+            sample
+                .volume
+                .iter()
+                .map(|&v| if akinci { None } else { Some(v) }),
+        );
+        self.x.extend(sample.x);
+    }
+}
+
+/// What one step did.
+#[derive(Clone, Debug, Default)]
+pub struct StepInfo {
+    /// Time step taken [s].
+    pub dt: f64,
+    /// Whether the CFL step fell below dt_min and was clamped.
+    pub dt_clamped: bool,
+    /// Constant-density solve.
+    pub density: SolveInfo,
+    /// Divergence-free solve.
+    pub divergence: SolveInfo,
+    /// Reports of the stages, in pipeline order.
+    pub stages: Vec<(&'static str, StageReport)>,
+}
+
+/// Wall-clock seconds spent per phase (for `time_<phase>` metrics; never asserted on).
+#[derive(Clone, Debug, Default)]
+pub struct PhaseTimes {
+    pub neighbour_search: f64,
+    pub density: f64,
+    pub divergence_solve: f64,
+    pub density_solve: f64,
+    pub other: f64,
+    /// Per stage name.
+    pub stages: Vec<(&'static str, f64)>,
+}
+
+impl PhaseTimes {
+    /// (name, seconds) pairs in a fixed order.
+    pub fn entries(&self) -> Vec<(String, f64)> {
+        let mut v = vec![
+            ("neighbour_search".to_string(), self.neighbour_search),
+            ("density".to_string(), self.density),
+            ("divergence_solve".to_string(), self.divergence_solve),
+            ("density_solve".to_string(), self.density_solve),
+            ("other".to_string(), self.other),
+        ];
+        v.extend(self.stages.iter().map(|(n, t)| (n.to_string(), *t)));
+        v
+    }
+}
+
+/// The SPH solver: particles, walls, models and the clock.
+pub struct Solver {
+    params: SolverParams,
+    kernel: Kernel,
+    domain: Domain,
+    spec: GridSpec,
+    /// Dynamic particles.
+    pub particles: ParticleSet,
+    /// Static walls.
+    pub boundary: BoundarySet,
+    neighbours: Neighbours,
+    stages: Vec<Box<dyn Stage>>,
+    scratch: dfsph::Scratch,
+    accel: Vec<Vec3>,
+    permute_scratch: PermuteScratch,
+    time: f64,
+    steps: u64,
+    last_dt: Option<f64>,
+    /// Accumulated wall time per phase.
+    pub times: PhaseTimes,
+}
+
+impl Solver {
+    /// A solver over `particles` inside `domain`, with the wall particles of `walls`.
+    pub fn new(
+        params: SolverParams,
+        domain: Domain,
+        particles: ParticleSet,
+        walls: WallParticles,
+    ) -> Result<Self, SolverError> {
+        let h = 4.0 * params.particle_radius;
+        let kernel = Kernel::new(params.kernel, h);
+        let spec = GridSpec::new(&domain, h).map_err(SolverError::Setup)?;
+        let boundary = BoundarySet::new(walls.x, walls.wall, walls.volume, &spec, &domain, &kernel);
+        let mut s = Self {
+            params,
+            kernel,
+            domain,
+            spec,
+            particles,
+            boundary,
+            neighbours: Neighbours::default(),
+            stages: Vec::new(),
+            scratch: dfsph::Scratch::default(),
+            accel: Vec::new(),
+            permute_scratch: PermuteScratch::default(),
+            time: 0.0,
+            steps: 0,
+            last_dt: None,
+            times: PhaseTimes::default(),
+        };
+        s.reorder();
+        s.refresh();
+        Ok(s)
+    }
+
+    /// Adds a model stage; stages of one slot run in the order they were added.
+    pub fn add_stage(&mut self, stage: Box<dyn Stage>) {
+        self.times.stages.push((stage.name(), 0.0));
+        self.stages.push(stage);
+    }
+
+    /// Simulated time [s].
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The kernel.
+    pub fn kernel(&self) -> &Kernel {
+        &self.kernel
+    }
+
+    /// The domain.
+    pub fn domain(&self) -> &Domain {
+        &self.domain
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SolverParams {
+        &self.params
+    }
+
+    /// Current neighbour lists.
+    pub fn neighbours(&self) -> &Neighbours {
+        &self.neighbours
+    }
+
+    /// Bytes held by the solver's buffers (particles, walls, lists, scratch).
+    pub fn heap_bytes(&self) -> usize {
+        let n = self.particles.x.capacity();
+        n * (3 * 24 + 7 * 8 + 2 + 1 + 4)
+            + self.boundary.heap_bytes()
+            + self.neighbours.heap_bytes()
+            + (self.scratch.alpha.capacity() * 2 + self.accel.capacity() * 3) * 8
+    }
+
+    /// Reorders particles along the Z-order curve of their cells.
+    fn reorder(&mut self) {
+        let mut grid = crate::neighbour::CellGrid::default();
+        grid.build(&self.spec, &self.particles.x);
+        let perm: Vec<u32> = grid.z_order().collect();
+        self.particles.permute(&perm, &mut self.permute_scratch);
+    }
+
+    /// Neighbour search, densities and DFSPH factors for the current positions.
+    fn refresh(&mut self) {
+        let t0 = Instant::now();
+        let p = &self.particles;
+        self.neighbours.search(
+            &self.spec,
+            &self.domain,
+            &self.kernel,
+            &p.x,
+            &p.phase,
+            &self.boundary.x,
+            self.boundary.grid(),
+        );
+        let t1 = Instant::now();
+        self.scratch.resize(p.len());
+        let view = view!(self);
+        dfsph::compute_density(
+            &view,
+            &self.particles.rest_density,
+            &mut self.particles.density,
+        );
+        dfsph::compute_factor(&view, &mut self.scratch.alpha);
+        self.times.neighbour_search += (t1 - t0).as_secs_f64();
+        self.times.density += t1.elapsed().as_secs_f64();
+    }
+
+    /// The time step the CFL condition allows now, clamped to [dt_min, dt_max], and whether
+    /// it was clamped from below.
+    fn choose_dt(&self) -> (f64, bool) {
+        if let Some(dt) = self.params.dt_fixed {
+            return (dt, false);
+        }
+        if let (Some(dt), None) = (self.params.dt_initial, self.last_dt) {
+            return (dt, false);
+        }
+        let p = &self.particles;
+        let vmax = par::max(p.len(), |i| {
+            if p.phase[i] == Phase::Fluid {
+                p.v[i].norm()
+            } else {
+                0.0
+            }
+        });
+        // Include the velocity gravity adds over one step so a fluid at rest does not take
+        // dt_max blindly.
+        let prev = self.last_dt.unwrap_or(self.params.dt_max);
+        let v = vmax.max(0.0) + self.params.gravity.norm() * prev;
+        let mut dt = if v > 0.0 {
+            self.params.cfl_factor * 2.0 * self.params.particle_radius / v
+        } else {
+            self.params.dt_max
+        };
+        dt = dt.min(self.params.dt_max);
+        if dt < self.params.dt_min {
+            (self.params.dt_min, true)
+        } else {
+            (dt, false)
+        }
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) -> Result<StepInfo, SolverError> {
+        self.step_capped(f64::INFINITY)
+    }
+
+    /// Advances one time step no longer than `cap` [s] (to land on output times).
+    pub fn step_capped(&mut self, cap: f64) -> Result<StepInfo, SolverError> {
+        let mut info = StepInfo::default();
+        let n = self.particles.len();
+        if self.steps > 0 {
+            if self
+                .steps
+                .is_multiple_of(self.params.reorder_interval as u64)
+            {
+                let t = Instant::now();
+                self.reorder();
+                self.times.neighbour_search += t.elapsed().as_secs_f64();
+            }
+            self.refresh();
+        }
+        let (dt, clamped) = self.choose_dt();
+        let dt = dt.min(cap.max(self.params.dt_min));
+        info.dt = dt;
+        info.dt_clamped = clamped;
+
+        if self.params.divergence_solver {
+            let t = Instant::now();
+            let view = view!(self);
+            info.divergence = dfsph::divergence_solve(
+                &view,
+                &self.params.dfsph,
+                dt,
+                &self.particles.density,
+                &self.particles.rest_density,
+                &mut self.particles.v,
+                &mut self.particles.kappa_v,
+                &mut self.scratch,
+            );
+            self.times.divergence_solve += t.elapsed().as_secs_f64();
+        }
+
+        let t = Instant::now();
+        self.accel.clear();
+        self.accel.resize(n, self.params.gravity);
+        self.run_stages(Slot::Force, dt, &mut info)?;
+        let t_pred = Instant::now();
+        {
+            let p = &mut self.particles;
+            let accel = &self.accel;
+            let phase = &p.phase;
+            par::for_each(&mut p.v, |i, v| {
+                if phase[i] == Phase::Fluid {
+                    *v += accel[i] * dt;
+                }
+            });
+        }
+        self.times.other += t_pred.elapsed().as_secs_f64();
+        self.run_stages(Slot::Velocity, dt, &mut info)?;
+        let _ = t;
+
+        let t = Instant::now();
+        {
+            let view = view!(self);
+            info.density = dfsph::density_solve(
+                &view,
+                &self.params.dfsph,
+                dt,
+                &self.particles.density,
+                &self.particles.rest_density,
+                &mut self.particles.v,
+                &mut self.particles.kappa,
+                &mut self.scratch,
+            );
+            let p = &mut self.particles;
+            let (kappa, density, rho0) = (&p.kappa, &p.density, &p.rest_density);
+            par::for_each(&mut p.pressure, |i, pr| {
+                *pr = kappa[i] * density[i] * density[i] / rho0[i]
+            });
+        }
+        self.times.density_solve += t.elapsed().as_secs_f64();
+
+        let t = Instant::now();
+        {
+            let p = &mut self.particles;
+            let (v, phase, domain) = (&p.v, &p.phase, &self.domain);
+            par::for_each(&mut p.x, |i, x| {
+                if phase[i] == Phase::Fluid {
+                    *x += v[i] * dt;
+                    domain.wrap(x);
+                }
+            });
+        }
+        self.times.other += t.elapsed().as_secs_f64();
+        self.run_stages(Slot::PostStep, dt, &mut info)?;
+
+        self.time += dt;
+        self.steps += 1;
+        self.last_dt = Some(dt);
+        Ok(info)
+    }
+
+    fn run_stages(&mut self, slot: Slot, dt: f64, info: &mut StepInfo) -> Result<(), SolverError> {
+        for (k, stage) in self.stages.iter_mut().enumerate() {
+            if stage.slot() != slot {
+                continue;
+            }
+            let t = Instant::now();
+            let mut ctx = StageContext {
+                particles: &mut self.particles,
+                accel: &mut self.accel,
+                boundary: &self.boundary,
+                neighbours: &self.neighbours,
+                kernel: &self.kernel,
+                domain: &self.domain,
+                dt,
+                time: self.time,
+            };
+            let report = stage.apply(&mut ctx)?;
+            info.stages.push((stage.name(), report));
+            self.times.stages[k].1 += t.elapsed().as_secs_f64();
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,154 @@
+//! Particle state as structure of arrays.
+//!
+//! [`ParticleSet`] holds the dynamic particles (fluid, and fluid that has become rigid).
+//! Every persistent per-particle quantity lives here, so that reordering (see
+//! [`ParticleSet::permute`]) keeps every model's data consistent. Static wall particles live
+//! in [`crate::boundary::BoundarySet`].
+
+use crate::Vec3;
+
+/// What a dynamic particle takes part in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Phase {
+    /// Moves and takes part in the pressure solve.
+    Fluid = 0,
+    /// Frozen in place; acts as boundary for the fluid (set by later solidification models).
+    Rigid = 1,
+}
+
+/// Dynamic particles, one `Vec` per field; all fields have the same length.
+#[derive(Clone, Debug, Default)]
+pub struct ParticleSet {
+    /// Position [m].
+    pub x: Vec<Vec3>,
+    /// Velocity [m/s].
+    pub v: Vec<Vec3>,
+    /// Mass [kg].
+    pub mass: Vec<f64>,
+    /// Rest volume m / rho0 [m^3].
+    pub rest_volume: Vec<f64>,
+    /// Rest density rho0 of the particle's material [kg/m^3].
+    pub rest_density: Vec<f64>,
+    /// Density [kg/m^3] (SPH estimate, updated every step).
+    pub density: Vec<f64>,
+    /// Pressure [Pa] (from the constant-density solve).
+    pub pressure: Vec<f64>,
+    /// Material index into the runner's material table.
+    pub material: Vec<u16>,
+    /// Phase (fluid or rigid).
+    pub phase: Vec<Phase>,
+    /// Stable particle id: its index at creation, kept through reordering.
+    pub id: Vec<u32>,
+    /// DFSPH warm start: density-solver stiffness, pressure / rho0 [m^2/s^2].
+    pub kappa: Vec<f64>,
+    /// DFSPH warm start: divergence-solver stiffness [m^2/s^2].
+    pub kappa_v: Vec<f64>,
+}
+
+impl ParticleSet {
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends a fluid particle at rest density.
+    pub fn push_fluid(
+        &mut self,
+        x: Vec3,
+        v: Vec3,
+        rest_volume: f64,
+        rest_density: f64,
+        material: u16,
+    ) {
+        let id = self.len() as u32;
+        self.x.push(x);
+        self.v.push(v);
+        self.mass.push(rest_volume * rest_density);
+        self.rest_volume.push(rest_volume);
+        self.rest_density.push(rest_density);
+        self.density.push(rest_density);
+        self.pressure.push(0.0);
+        self.material.push(material);
+        self.phase.push(Phase::Fluid);
+        self.id.push(id);
+        self.kappa.push(0.0);
+        self.kappa_v.push(0.0);
+    }
+
+    /// Reorders every field so that new index k holds old particle `perm[k]`.
+    /// `scratch` is reused between calls to avoid allocation.
+    pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
+        debug_assert_eq!(perm.len(), self.len());
+        permute_vec(&mut self.x, perm, &mut scratch.v3);
+        permute_vec(&mut self.v, perm, &mut scratch.v3);
+        permute_vec(&mut self.mass, perm, &mut scratch.f);
+        permute_vec(&mut self.rest_volume, perm, &mut scratch.f);
+        permute_vec(&mut self.rest_density, perm, &mut scratch.f);
+        permute_vec(&mut self.density, perm, &mut scratch.f);
+        permute_vec(&mut self.pressure, perm, &mut scratch.f);
+        permute_vec(&mut self.kappa, perm, &mut scratch.f);
+        permute_vec(&mut self.kappa_v, perm, &mut scratch.f);
+        permute_vec(&mut self.material, perm, &mut scratch.u16);
+        permute_vec(&mut self.phase, perm, &mut scratch.phase);
+        permute_vec(&mut self.id, perm, &mut scratch.u32);
+    }
+
+    /// Kinetic energy sum m v^2 / 2 [J] (deterministic reduction).
+    pub fn kinetic_energy(&self) -> f64 {
+        crate::par::sum(self.len(), |i| {
+            0.5 * self.mass[i] * self.v[i].norm_squared()
+        })
+    }
+}
+
+/// Reusable buffers for [`ParticleSet::permute`].
+#[derive(Default, Debug)]
+pub struct PermuteScratch {
+    v3: Vec<Vec3>,
+    f: Vec<f64>,
+    u16: Vec<u16>,
+    u32: Vec<u32>,
+    phase: Vec<Phase>,
+}
+
+fn permute_vec<T: Copy>(data: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
+    tmp.clear();
+    tmp.extend(perm.iter().map(|&p| data[p as usize]));
+    std::mem::swap(data, tmp);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_moves_every_field_together() {
+        let mut p = ParticleSet::default();
+        for i in 0..5 {
+            p.push_fluid(
+                Vec3::new(i as f64, 0.0, 0.0),
+                Vec3::new(0.0, i as f64, 0.0),
+                1.0,
+                1000.0 + i as f64,
+                i,
+            );
+            p.kappa[i as usize] = i as f64 * 2.0;
+        }
+        let mut s = PermuteScratch::default();
+        p.permute(&[4, 2, 0, 1, 3], &mut s);
+        for k in 0..5 {
+            let id = p.id[k] as f64;
+            assert_eq!(p.x[k].x, id);
+            assert_eq!(p.v[k].y, id);
+            assert_eq!(p.rest_density[k], 1000.0 + id);
+            assert_eq!(p.kappa[k], 2.0 * id);
+            assert_eq!(p.material[k] as f64, id);
+        }
+    }
+}

@@ -1,0 +1,32 @@
+//! Shared set-up for solver integration tests.
+#![allow(dead_code)]
+
+use splat_solver::Vec3;
+use splat_solver::kernel::KernelKind;
+use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
+use splat_solver::pipeline::SolverParams;
+
+/// Default parameters for water tests at particle radius r.
+pub fn params(r: f64, gravity: Vec3) -> SolverParams {
+    SolverParams {
+        kernel: KernelKind::CubicSpline,
+        particle_radius: r,
+        cfl_factor: 0.4,
+        dt_min: 1e-9,
+        dt_max: 2e-3,
+        dt_initial: None,
+        dt_fixed: None,
+        dfsph: DfsphParams::default(),
+        divergence_solver: true,
+        reorder_interval: 16,
+        gravity,
+    }
+}
+
+/// Deterministic pseudo-random numbers in [-0.5, 0.5).
+pub fn lcg(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+}

@@ -1,0 +1,131 @@
+//! `splat bench`: the standard block scene for side-by-side comparison with other SPH codes.
+//!
+//! A block of n^3 water particles (radius 0.025 m, spacing 0.05 m; n = 45 gives 91,125) whose
+//! bottom starts 0.3 m above the floor of a closed 12 m x 12 m x 6 m box, centred in x and y,
+//! falling at 2 m/s under gravity; DFSPH with 0.05 % density and 0.1 % divergence tolerance,
+//! at least 2 density iterations; fixed time step; one wall layer with lattice volumes; no
+//! output. Keep this definition stable.
+
+use splat_solver::Vec3;
+use splat_solver::domain::Domain;
+use splat_solver::kernel::KernelKind;
+use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
+use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
+use splat_solver::sampling;
+use splat_solver::state::ParticleSet;
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Benchmark settings.
+#[derive(Clone, Copy, Debug)]
+pub struct BenchOptions {
+    /// Particles per block edge.
+    pub n: usize,
+    /// Steps to time.
+    pub steps: usize,
+    /// Fixed time step [s].
+    pub dt: f64,
+}
+
+/// Builds the benchmark scene.
+pub fn scene(opts: &BenchOptions) -> Result<Solver, splat_solver::SolverError> {
+    let r = 0.025;
+    let s = 2.0 * r;
+    let edge = opts.n as f64 * s;
+    let (bx, by) = (12.0, 12.0);
+    let min = Vec3::new(0.5 * (bx - edge), 0.5 * (by - edge), 0.3);
+    let mut p = ParticleSet::default();
+    for x in sampling::block(min, min + Vec3::repeat(edge), s) {
+        p.push_fluid(x, Vec3::new(0.0, 0.0, -2.0), s * s * s, 1000.0, 0);
+    }
+    let mut walls = WallParticles::default();
+    walls.push(
+        0,
+        sampling::box_walls(Vec3::zeros(), Vec3::new(bx, by, 6.0), s, 1, false),
+        false,
+    );
+    let params = SolverParams {
+        kernel: KernelKind::CubicSpline,
+        particle_radius: r,
+        cfl_factor: 0.4,
+        dt_min: opts.dt,
+        dt_max: opts.dt,
+        dt_initial: None,
+        dt_fixed: Some(opts.dt),
+        dfsph: DfsphParams {
+            density_tolerance: 5e-4,
+            divergence_tolerance: 1e-3,
+            min_density_iterations: 2,
+            ..Default::default()
+        },
+        divergence_solver: true,
+        reorder_interval: 16,
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+    };
+    let domain = Domain {
+        min: Vec3::repeat(-0.5),
+        max: Vec3::new(bx + 0.5, by + 0.5, 6.5),
+        periodic: [false; 3],
+    };
+    Solver::new(params, domain, p, walls)
+}
+
+/// Runs the benchmark; returns flat results (see the README for each key).
+pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::SolverError> {
+    let t0 = Instant::now();
+    let mut solver = scene(opts)?;
+    let setup = t0.elapsed().as_secs_f64();
+    solver.times = Default::default();
+    let (mut pit, mut dit) = (0u64, 0u64);
+    let t = Instant::now();
+    for _ in 0..opts.steps {
+        let info = solver.step()?;
+        pit += info.density.iterations as u64;
+        dit += info.divergence.iterations as u64;
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let n = solver.particles.len();
+    let threads = rayon::current_num_threads();
+    let mut out = BTreeMap::new();
+    out.insert("particles".into(), n as f64);
+    out.insert("boundary_particles".into(), solver.boundary.len() as f64);
+    out.insert("steps".into(), opts.steps as f64);
+    out.insert("dt".into(), opts.dt);
+    out.insert("threads".into(), threads as f64);
+    out.insert("setup_seconds".into(), setup);
+    out.insert("wall_seconds".into(), secs);
+    let pss = n as f64 * opts.steps as f64 / secs;
+    out.insert("particle_steps_per_second".into(), pss);
+    out.insert(
+        "particle_steps_per_second_per_thread".into(),
+        pss / threads as f64,
+    );
+    out.insert(
+        "pressure_iterations_mean".into(),
+        pit as f64 / opts.steps as f64,
+    );
+    out.insert(
+        "divergence_iterations_mean".into(),
+        dit as f64 / opts.steps as f64,
+    );
+    if let Some(peak) = peak_rss_bytes() {
+        out.insert("peak_rss_bytes".into(), peak as f64);
+        out.insert("peak_bytes_per_particle".into(), peak as f64 / n as f64);
+    }
+    out.insert(
+        "heap_bytes_per_particle".into(),
+        solver.heap_bytes() as f64 / n as f64,
+    );
+    for (name, s) in solver.times.entries() {
+        out.insert(format!("time_{name}"), s);
+    }
+    Ok(out)
+}
+
+/// Peak resident set size of this process (VmHWM) in bytes, where /proc is available.
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}

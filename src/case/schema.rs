@@ -1,0 +1,411 @@
+//! Serde types of the case file (TOML, SI units everywhere).
+//!
+//! Every table denies unknown keys (the tagged enums through `tagged.rs`).
+//! Defaults are applied while deserialising; the bounds quoted in the doc
+//! comments are enforced by `validate.rs`.
+
+use std::fmt;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+/// A 3-vector `[x, y, z]`.
+pub type Vec3 = [f64; 3];
+
+/// A complete, validated simulation case.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Case name. Required; 1..=64 characters of `[A-Za-z0-9_-]`.
+    pub name: String,
+    /// Free-form description. Default `""`.
+    #[serde(default)]
+    pub description: String,
+    /// Simulated time in s. Required; finite, > 0.
+    pub end_time: f64,
+    /// Interval between output frames and series rows in s. Required; > 0 and <= `end_time`.
+    pub output_interval: f64,
+    /// Resolution levels. At least one of smoke / coarse / paper is required.
+    #[serde(default)]
+    pub levels: Levels,
+    /// Physical constants. Optional table.
+    #[serde(default)]
+    pub physics: Physics,
+    /// Solver settings. Optional table, every key defaulted.
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// Simulation domain. Required.
+    pub domain: Domain,
+    /// Materials. At least one; names unique.
+    #[serde(default)]
+    pub materials: Vec<Material>,
+    /// Fluid bodies. At least one.
+    #[serde(default)]
+    pub fluid: Vec<FluidBody>,
+    /// Boundary walls. Optional, any number.
+    #[serde(default)]
+    pub walls: Vec<Wall>,
+    /// Analysis performed on the run. Optional.
+    #[serde(default)]
+    pub analysis: Option<Analysis>,
+    /// The file this case was loaded from (not part of the file format).
+    #[serde(skip)]
+    pub source: PathBuf,
+}
+
+/// Resolution level of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Level {
+    /// Fastest, for smoke tests.
+    Smoke,
+    /// Medium resolution.
+    Coarse,
+    /// Resolution used for the paper figures.
+    Paper,
+}
+
+impl Level {
+    /// All levels, coarsest first.
+    pub const ALL: [Level; 3] = [Level::Smoke, Level::Coarse, Level::Paper];
+
+    /// The lowercase name used in case files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Level::Smoke => "smoke",
+            Level::Coarse => "coarse",
+            Level::Paper => "paper",
+        }
+    }
+}
+
+impl fmt::Display for Level {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Error of [`Level::from_str`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown level `{0}`, expected one of: smoke, coarse, paper")]
+pub struct ParseLevelError(pub String);
+
+impl FromStr for Level {
+    type Err = ParseLevelError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Level::ALL
+            .into_iter()
+            .find(|l| l.as_str() == s)
+            .ok_or_else(|| ParseLevelError(s.to_string()))
+    }
+}
+
+/// The resolution levels a case defines (`[levels.*]`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Levels {
+    /// `[levels.smoke]`. Optional.
+    #[serde(default)]
+    pub smoke: Option<LevelSpec>,
+    /// `[levels.coarse]`. Optional.
+    #[serde(default)]
+    pub coarse: Option<LevelSpec>,
+    /// `[levels.paper]`. Optional.
+    #[serde(default)]
+    pub paper: Option<LevelSpec>,
+}
+
+impl Levels {
+    /// The spec of `level`, if the case defines it.
+    pub fn get(&self, level: Level) -> Option<&LevelSpec> {
+        match level {
+            Level::Smoke => self.smoke.as_ref(),
+            Level::Coarse => self.coarse.as_ref(),
+            Level::Paper => self.paper.as_ref(),
+        }
+    }
+
+    /// The defined levels, coarsest first.
+    pub fn iter(&self) -> impl Iterator<Item = (Level, &LevelSpec)> {
+        Level::ALL
+            .into_iter()
+            .filter_map(|l| self.get(l).map(|s| (l, s)))
+    }
+}
+
+/// One resolution level.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LevelSpec {
+    /// Particle radius in m. Required; > 0. Particles sit on a lattice of spacing `2 * radius`.
+    pub particle_radius: f64,
+}
+
+/// How wall particle volumes are set (`solver.boundary_volume`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryVolume {
+    /// Volume of the sampling cell.
+    #[default]
+    Lattice,
+    /// Akinci et al. 2012, Eq. 4.
+    Akinci2012,
+}
+
+/// Physical constants (`[physics]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Physics {
+    /// Gravitational acceleration in m/s^2. Default `[0, 0, -9.81]`; finite.
+    #[serde(default = "default_gravity")]
+    pub gravity: Vec3,
+    /// XSPH velocity-smoothing coefficient c (Monaghan 1989), dimensionless. Default 0
+    /// (off); in [0, 1].
+    #[serde(default)]
+    pub xsph: f64,
+}
+
+impl Default for Physics {
+    fn default() -> Self {
+        Physics {
+            gravity: default_gravity(),
+            xsph: 0.0,
+        }
+    }
+}
+
+/// SPH kernel function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelChoice {
+    /// Cubic B-spline kernel.
+    CubicSpline,
+    /// Wendland C2 kernel.
+    WendlandC2,
+}
+
+/// Solver settings (`[solver]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Kernel function. Default `cubic_spline`.
+    #[serde(default = "default_kernel")]
+    pub kernel: KernelChoice,
+    /// CFL factor (dimensionless). Default 0.4; in (0, 1].
+    #[serde(default = "default_cfl_factor")]
+    pub cfl_factor: f64,
+    /// Smallest time step in s. Default 1e-12; > 0.
+    #[serde(default = "default_dt_min")]
+    pub dt_min: f64,
+    /// Largest time step in s. Default 1e-3; finite, >= `dt_min`.
+    #[serde(default = "default_dt_max")]
+    pub dt_max: f64,
+    /// First time step in s. Default none (CFL-chosen); within [`dt_min`, `dt_max`] if given.
+    #[serde(default)]
+    pub dt_initial: Option<f64>,
+    /// Average relative density error target (dimensionless). Default 1e-4; in (0, 0.1].
+    #[serde(default = "default_density_tolerance")]
+    pub density_tolerance: f64,
+    /// Average relative divergence error per step (dimensionless). Default 1e-3; in (0, 1].
+    #[serde(default = "default_divergence_tolerance")]
+    pub divergence_tolerance: f64,
+    /// Iteration cap of each pressure solve. Default 100; >= 1.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: u32,
+    /// Minimum density-solver iterations. Default 2; >= 1 and <= `max_iterations`.
+    #[serde(default = "default_min_density_iterations")]
+    pub min_density_iterations: u32,
+    /// Whether the divergence-free solver runs. Default true.
+    #[serde(default = "default_true")]
+    pub divergence_solver: bool,
+    /// Steps between Z-order particle reorderings. Default 16; >= 1.
+    #[serde(default = "default_reorder_interval")]
+    pub reorder_interval: u32,
+    /// Volume of wall particles: `"lattice"` (the sampling cell's volume, exact for a fluid
+    /// lattice at rest against a wall) or `"akinci2012"` (1 / sum W over wall neighbours).
+    /// Default `"lattice"`.
+    #[serde(default)]
+    pub boundary_volume: BoundaryVolume,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            kernel: default_kernel(),
+            cfl_factor: default_cfl_factor(),
+            dt_min: default_dt_min(),
+            dt_max: default_dt_max(),
+            dt_initial: None,
+            density_tolerance: default_density_tolerance(),
+            divergence_tolerance: default_divergence_tolerance(),
+            max_iterations: default_max_iterations(),
+            min_density_iterations: default_min_density_iterations(),
+            divergence_solver: true,
+            reorder_interval: default_reorder_interval(),
+            boundary_volume: BoundaryVolume::Lattice,
+        }
+    }
+}
+
+/// Simulation domain (`[domain]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Lower corner in m. Required; finite.
+    pub min: Vec3,
+    /// Upper corner in m. Required; finite, > `min` on every axis.
+    pub max: Vec3,
+    /// Periodicity per axis. Default all false.
+    #[serde(default)]
+    pub periodic: [bool; 3],
+}
+
+/// A fluid material (`[[materials]]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Material name, referenced by fluid bodies. Required; non-empty, unique.
+    pub name: String,
+    /// Rest density in kg/m^3. Required; finite, > 0.
+    pub density: f64,
+}
+
+/// A body of fluid present at t = 0 (`[[fluid]]`, tagged by `shape`).
+///
+/// `Deserialize` is implemented in `tagged.rs`, through a flat helper struct,
+/// so that unknown and mistyped keys are reported with their TOML position.
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum FluidBody {
+    /// Axis-aligned box of fluid.
+    Block {
+        /// Name of a `[[materials]]` entry. Required.
+        material: String,
+        /// Lower corner in m. Required; inside the domain.
+        min: Vec3,
+        /// Upper corner in m. Required; > `min` per axis, inside the domain,
+        /// every side >= 10 particle radii at every level.
+        max: Vec3,
+        /// Initial velocity in m/s. Default zero; finite.
+        velocity: Vec3,
+    },
+    /// Sphere of fluid.
+    Sphere {
+        /// Name of a `[[materials]]` entry. Required.
+        material: String,
+        /// Centre in m. Required; sphere inside the domain.
+        center: Vec3,
+        /// Diameter in m. Required; > 0, >= 10 particle radii at every level.
+        diameter: f64,
+        /// Initial velocity in m/s. Default zero; finite.
+        velocity: Vec3,
+    },
+}
+
+impl FluidBody {
+    /// The material name of the body.
+    pub fn material(&self) -> &str {
+        match self {
+            FluidBody::Block { material, .. } | FluidBody::Sphere { material, .. } => material,
+        }
+    }
+}
+
+/// A boundary wall (`[[walls]]`, tagged by `shape`). Boundary particles are
+/// sampled behind the wall surface.
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
+pub enum Wall {
+    /// The inside faces of an axis-aligned box; fluid is inside.
+    Box {
+        /// Lower corner in m. Required; finite.
+        min: Vec3,
+        /// Upper corner in m. Required; > `min` per axis.
+        max: Vec3,
+        /// Omit the +z face. Default false.
+        open_top: bool,
+        /// Boundary particle layers. Default 2; 1..=4.
+        layers: u32,
+    },
+    /// A finite rectangle; fluid on the side the normal points to.
+    Plane {
+        /// Centre of the rectangle in m. Required; finite.
+        point: Vec3,
+        /// Normal (dimensionless). Required; non-zero, normalised by the loader.
+        normal: Vec3,
+        /// Extents along the two tangents in m. Required; both > 0.
+        size: [f64; 2],
+        /// Boundary particle layers. Default 2; 1..=4.
+        layers: u32,
+    },
+    /// Terrain `z = h(x, y)` on a uniform grid; fluid above.
+    HeightField {
+        /// `(x, y)` of `heights[0][0]` in m. Required; finite.
+        origin: [f64; 2],
+        /// Grid spacing along x and y in m. Required; both > 0.
+        spacing: [f64; 2],
+        /// Heights in m: rows along y, each row along x. Required; >= 2 x 2, rectangular, finite.
+        heights: Vec<Vec<f64>>,
+        /// Boundary particle layers. Default 2; 1..=4.
+        layers: u32,
+    },
+}
+
+impl Wall {
+    /// Boundary particle layers of the wall.
+    pub fn layers(&self) -> u32 {
+        match self {
+            Wall::Box { layers, .. } | Wall::Plane { layers, .. } => *layers,
+            Wall::HeightField { layers, .. } => *layers,
+        }
+    }
+}
+
+/// Analysis of a run (`[analysis]`, tagged by `kind`).
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Analysis {
+    /// Fluid at rest: compares pressure with `rho g depth`.
+    Hydrostatic {
+        /// Time in s before measurements start. Required; in [0, `end_time`).
+        settle_time: f64,
+    },
+    /// Dam break: records the front position `front_x`.
+    DamBreak {},
+}
+
+fn default_gravity() -> Vec3 {
+    [0.0, 0.0, -9.81]
+}
+fn default_kernel() -> KernelChoice {
+    KernelChoice::CubicSpline
+}
+fn default_cfl_factor() -> f64 {
+    0.4
+}
+fn default_dt_min() -> f64 {
+    1e-12
+}
+fn default_dt_max() -> f64 {
+    1e-3
+}
+fn default_density_tolerance() -> f64 {
+    1e-4
+}
+fn default_divergence_tolerance() -> f64 {
+    1e-3
+}
+fn default_max_iterations() -> u32 {
+    100
+}
+fn default_min_density_iterations() -> u32 {
+    2
+}
+fn default_true() -> bool {
+    true
+}
+fn default_reorder_interval() -> u32 {
+    16
+}

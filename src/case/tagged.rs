@@ -1,0 +1,241 @@
+//! Deserialisation helpers for the tagged enums ([`FluidBody`], [`Wall`],
+//! [`Analysis`]).
+//!
+//! serde's internally tagged enums buffer the table before dispatching on the
+//! tag, which loses TOML spans and key names in type errors. Instead each enum
+//! is read through a flat "raw" struct holding every key of every variant (so
+//! unknown keys and type errors are reported by toml at the key), and is then
+//! converted with `TryFrom`, which rejects keys of another variant and missing
+//! keys by name. The conversion runs inside the map visitor, so toml attaches
+//! the span of the entry's own table to those errors.
+
+use std::fmt;
+use std::marker::PhantomData;
+
+use serde::Deserialize;
+use serde::de::{self, Deserializer, MapAccess, Visitor, value::MapAccessDeserializer};
+
+use super::schema::{Analysis, FluidBody, Vec3, Wall};
+
+/// Default boundary particle layers of every wall.
+pub(super) const DEFAULT_LAYERS: u32 = 2;
+
+/// Visitor reading a table as `R`, then converting it to `T`.
+struct ViaRaw<R, T>(PhantomData<(R, T)>);
+
+impl<'de, R, T> Visitor<'de> for ViaRaw<R, T>
+where
+    R: Deserialize<'de>,
+    T: TryFrom<R, Error = String>,
+{
+    type Value = T;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("a table")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+        let raw = R::deserialize(MapAccessDeserializer::new(map))?;
+        T::try_from(raw).map_err(de::Error::custom)
+    }
+}
+
+macro_rules! deserialize_via {
+    ($t:ty, $raw:ty) => {
+        impl<'de> Deserialize<'de> for $t {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.deserialize_map(ViaRaw::<$raw, $t>(PhantomData))
+            }
+        }
+    };
+}
+
+deserialize_via!(FluidBody, FluidRaw);
+deserialize_via!(Wall, WallRaw);
+deserialize_via!(Analysis, AnalysisRaw);
+
+/// The value of a required key, or an error naming it.
+fn need<T>(tag: &str, key: &str, v: Option<T>) -> Result<T, String> {
+    v.ok_or_else(|| format!("missing field `{key}` (required for {tag})"))
+}
+
+/// Rejects keys present in the raw table that `tag` does not accept.
+fn only(tag: &str, present: &[(&str, bool)], allowed: &[&str]) -> Result<(), String> {
+    match present.iter().find(|(k, p)| *p && !allowed.contains(k)) {
+        Some((k, _)) => Err(format!(
+            "unknown field `{k}` for {tag}, expected one of `{}`",
+            allowed.join("`, `")
+        )),
+        None => Ok(()),
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum FluidShape {
+    Block,
+    Sphere,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FluidRaw {
+    shape: FluidShape,
+    material: Option<String>,
+    min: Option<Vec3>,
+    max: Option<Vec3>,
+    center: Option<Vec3>,
+    diameter: Option<f64>,
+    velocity: Option<Vec3>,
+}
+
+impl TryFrom<FluidRaw> for FluidBody {
+    type Error = String;
+
+    fn try_from(r: FluidRaw) -> Result<Self, String> {
+        let present = [
+            ("min", r.min.is_some()),
+            ("max", r.max.is_some()),
+            ("center", r.center.is_some()),
+            ("diameter", r.diameter.is_some()),
+        ];
+        let velocity = r.velocity.unwrap_or_default();
+        Ok(match r.shape {
+            FluidShape::Block => {
+                let t = "shape = \"block\"";
+                only(
+                    t,
+                    &present,
+                    &["shape", "material", "min", "max", "velocity"],
+                )?;
+                FluidBody::Block {
+                    material: need(t, "material", r.material)?,
+                    min: need(t, "min", r.min)?,
+                    max: need(t, "max", r.max)?,
+                    velocity,
+                }
+            }
+            FluidShape::Sphere => {
+                let t = "shape = \"sphere\"";
+                let keys = ["shape", "material", "center", "diameter", "velocity"];
+                only(t, &present, &keys)?;
+                FluidBody::Sphere {
+                    material: need(t, "material", r.material)?,
+                    center: need(t, "center", r.center)?,
+                    diameter: need(t, "diameter", r.diameter)?,
+                    velocity,
+                }
+            }
+        })
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum WallShape {
+    Box,
+    Plane,
+    HeightField,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WallRaw {
+    shape: WallShape,
+    layers: Option<u32>,
+    min: Option<Vec3>,
+    max: Option<Vec3>,
+    open_top: Option<bool>,
+    point: Option<Vec3>,
+    normal: Option<Vec3>,
+    size: Option<[f64; 2]>,
+    origin: Option<[f64; 2]>,
+    spacing: Option<[f64; 2]>,
+    heights: Option<Vec<Vec<f64>>>,
+}
+
+impl TryFrom<WallRaw> for Wall {
+    type Error = String;
+
+    fn try_from(r: WallRaw) -> Result<Self, String> {
+        let present = [
+            ("min", r.min.is_some()),
+            ("max", r.max.is_some()),
+            ("open_top", r.open_top.is_some()),
+            ("point", r.point.is_some()),
+            ("normal", r.normal.is_some()),
+            ("size", r.size.is_some()),
+            ("origin", r.origin.is_some()),
+            ("spacing", r.spacing.is_some()),
+            ("heights", r.heights.is_some()),
+        ];
+        let layers = r.layers.unwrap_or(DEFAULT_LAYERS);
+        Ok(match r.shape {
+            WallShape::Box => {
+                let t = "shape = \"box\"";
+                only(t, &present, &["shape", "layers", "min", "max", "open_top"])?;
+                Wall::Box {
+                    min: need(t, "min", r.min)?,
+                    max: need(t, "max", r.max)?,
+                    open_top: r.open_top.unwrap_or(false),
+                    layers,
+                }
+            }
+            WallShape::Plane => {
+                let t = "shape = \"plane\"";
+                only(t, &present, &["shape", "layers", "point", "normal", "size"])?;
+                Wall::Plane {
+                    point: need(t, "point", r.point)?,
+                    normal: need(t, "normal", r.normal)?,
+                    size: need(t, "size", r.size)?,
+                    layers,
+                }
+            }
+            WallShape::HeightField => {
+                let t = "shape = \"height_field\"";
+                let keys = ["shape", "layers", "origin", "spacing", "heights"];
+                only(t, &present, &keys)?;
+                Wall::HeightField {
+                    origin: need(t, "origin", r.origin)?,
+                    spacing: need(t, "spacing", r.spacing)?,
+                    heights: need(t, "heights", r.heights)?,
+                    layers,
+                }
+            }
+        })
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum AnalysisKind {
+    Hydrostatic,
+    DamBreak,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AnalysisRaw {
+    kind: AnalysisKind,
+    settle_time: Option<f64>,
+}
+
+impl TryFrom<AnalysisRaw> for Analysis {
+    type Error = String;
+
+    fn try_from(r: AnalysisRaw) -> Result<Self, String> {
+        let present = [("settle_time", r.settle_time.is_some())];
+        Ok(match r.kind {
+            AnalysisKind::Hydrostatic => {
+                let t = "kind = \"hydrostatic\"";
+                Analysis::Hydrostatic {
+                    settle_time: need(t, "settle_time", r.settle_time)?,
+                }
+            }
+            AnalysisKind::DamBreak => {
+                only("kind = \"dam_break\"", &present, &["kind"])?;
+                Analysis::DamBreak {}
+            }
+        })
+    }
+}

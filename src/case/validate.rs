@@ -1,0 +1,351 @@
+//! Semantic validation of a parsed case; stops at the first failing field.
+//!
+//! Also normalises values the loader owns (plane normals become unit vectors).
+
+use std::collections::HashSet;
+
+use super::schema::{Analysis, Case, FluidBody, Vec3, Wall};
+
+/// A failing field: its key path and what is wrong with it.
+#[derive(Debug)]
+pub(super) struct Bad {
+    pub field: String,
+    pub message: String,
+}
+
+type V = Result<(), Bad>;
+
+fn bad(field: impl Into<String>, message: impl Into<String>) -> V {
+    Err(Bad {
+        field: field.into(),
+        message: message.into(),
+    })
+}
+
+fn finite(field: &str, v: f64) -> V {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        bad(field, format!("expected a finite number, got {v}"))
+    }
+}
+
+fn positive(field: &str, v: f64) -> V {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        bad(field, format!("expected a finite number > 0, got {v}"))
+    }
+}
+
+/// `v` in the half-open interval `(0, hi]`.
+fn in_unit(field: &str, v: f64, hi: f64) -> V {
+    if v.is_finite() && v > 0.0 && v <= hi {
+        Ok(())
+    } else {
+        bad(field, format!("expected a number in (0, {hi}], got {v}"))
+    }
+}
+
+fn finite_all(field: &str, v: &[f64]) -> V {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        bad(field, format!("expected finite components, got {v:?}"))
+    }
+}
+
+fn positive_all(field: &str, v: &[f64]) -> V {
+    if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+        Ok(())
+    } else {
+        bad(field, format!("expected finite components > 0, got {v:?}"))
+    }
+}
+
+/// `min` and `max` finite with `max > min` on every axis (reported on `max`).
+fn corners(prefix: &str, min: &Vec3, max: &Vec3) -> V {
+    finite_all(&format!("{prefix}.min"), min)?;
+    finite_all(&format!("{prefix}.max"), max)?;
+    if (0..3).all(|i| max[i] > min[i]) {
+        Ok(())
+    } else {
+        bad(
+            format!("{prefix}.max"),
+            format!("expected > min on every axis, got min = {min:?}, max = {max:?}"),
+        )
+    }
+}
+
+fn integer_at_least(field: &str, v: u32, lo: u32) -> V {
+    if v >= lo {
+        Ok(())
+    } else {
+        bad(field, format!("expected an integer >= {lo}, got {v}"))
+    }
+}
+
+/// Checks the whole case, normalising plane normals in place.
+pub(super) fn validate(case: &mut Case) -> V {
+    let name_ok = (1..=64).contains(&case.name.chars().count())
+        && case
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if !name_ok {
+        bad(
+            "name",
+            format!(
+                "expected 1 to 64 characters of [A-Za-z0-9_-], got {:?}",
+                case.name
+            ),
+        )?;
+    }
+    positive("end_time", case.end_time)?;
+    positive("output_interval", case.output_interval)?;
+    if case.output_interval > case.end_time {
+        bad(
+            "output_interval",
+            format!(
+                "expected a number in (0, end_time = {}], got {}",
+                case.end_time, case.output_interval
+            ),
+        )?;
+    }
+    levels(case)?;
+    finite_all("physics.gravity", &case.physics.gravity)?;
+    if !(0.0..=1.0).contains(&case.physics.xsph) {
+        bad(
+            "physics.xsph",
+            format!("expected a number in [0, 1], got {}", case.physics.xsph),
+        )?;
+    }
+    solver(case)?;
+    corners("domain", &case.domain.min, &case.domain.max)?;
+    materials(case)?;
+    fluid(case)?;
+    for (i, wall) in case.walls.iter_mut().enumerate() {
+        self::wall(&format!("walls[{i}]"), wall)?;
+    }
+    analysis(case)
+}
+
+fn levels(case: &Case) -> V {
+    if case.levels.iter().next().is_none() {
+        bad(
+            "levels",
+            "define at least one of [levels.smoke], [levels.coarse], [levels.paper]",
+        )?;
+    }
+    for (level, spec) in case.levels.iter() {
+        positive(
+            &format!("levels.{level}.particle_radius"),
+            spec.particle_radius,
+        )?;
+    }
+    Ok(())
+}
+
+fn solver(case: &Case) -> V {
+    let s = &case.solver;
+    in_unit("solver.cfl_factor", s.cfl_factor, 1.0)?;
+    positive("solver.dt_min", s.dt_min)?;
+    finite("solver.dt_max", s.dt_max)?;
+    if s.dt_max < s.dt_min {
+        bad(
+            "solver.dt_max",
+            format!("expected >= dt_min = {}, got {}", s.dt_min, s.dt_max),
+        )?;
+    }
+    if let Some(dt) = s.dt_initial
+        && !(dt >= s.dt_min && dt <= s.dt_max)
+    {
+        bad(
+            "solver.dt_initial",
+            format!(
+                "expected a number in [dt_min, dt_max] = [{}, {}], got {dt}",
+                s.dt_min, s.dt_max
+            ),
+        )?;
+    }
+    in_unit("solver.density_tolerance", s.density_tolerance, 0.1)?;
+    in_unit("solver.divergence_tolerance", s.divergence_tolerance, 1.0)?;
+    integer_at_least("solver.max_iterations", s.max_iterations, 1)?;
+    integer_at_least("solver.min_density_iterations", s.min_density_iterations, 1)?;
+    if s.min_density_iterations > s.max_iterations {
+        bad(
+            "solver.min_density_iterations",
+            format!(
+                "expected <= max_iterations = {}, got {}",
+                s.max_iterations, s.min_density_iterations
+            ),
+        )?;
+    }
+    integer_at_least("solver.reorder_interval", s.reorder_interval, 1)
+}
+
+fn materials(case: &Case) -> V {
+    if case.materials.is_empty() {
+        bad("materials", "define at least one [[materials]] entry")?;
+    }
+    let mut seen = HashSet::new();
+    for (i, m) in case.materials.iter().enumerate() {
+        if m.name.is_empty() {
+            bad(format!("materials[{i}].name"), "expected a non-empty name")?;
+        }
+        if !seen.insert(m.name.as_str()) {
+            bad(
+                format!("materials[{i}].name"),
+                format!("duplicate material name {:?}", m.name),
+            )?;
+        }
+        positive(&format!("materials[{i}].density"), m.density)?;
+    }
+    Ok(())
+}
+
+fn fluid(case: &Case) -> V {
+    if case.fluid.is_empty() {
+        bad("fluid", "define at least one [[fluid]] body")?;
+    }
+    let (dmin, dmax) = (case.domain.min, case.domain.max);
+    for (i, body) in case.fluid.iter().enumerate() {
+        let p = format!("fluid[{i}]");
+        if case.material(body.material()).is_none() {
+            let known: Vec<&str> = case.materials.iter().map(|m| m.name.as_str()).collect();
+            bad(
+                format!("{p}.material"),
+                format!(
+                    "unknown material {:?}, defined: {}",
+                    body.material(),
+                    known.join(", ")
+                ),
+            )?;
+        }
+        let (smallest, field) = match body {
+            FluidBody::Block {
+                min, max, velocity, ..
+            } => {
+                corners(&p, min, max)?;
+                finite_all(&format!("{p}.velocity"), velocity)?;
+                if (0..3).any(|a| min[a] < dmin[a]) {
+                    bad(format!("{p}.min"), format!("{min:?} is outside the domain"))?;
+                }
+                if (0..3).any(|a| max[a] > dmax[a]) {
+                    bad(format!("{p}.max"), format!("{max:?} is outside the domain"))?;
+                }
+                let side = (0..3)
+                    .map(|a| max[a] - min[a])
+                    .fold(f64::INFINITY, f64::min);
+                (side, format!("{p}.max"))
+            }
+            FluidBody::Sphere {
+                center,
+                diameter,
+                velocity,
+                ..
+            } => {
+                finite_all(&format!("{p}.center"), center)?;
+                positive(&format!("{p}.diameter"), *diameter)?;
+                finite_all(&format!("{p}.velocity"), velocity)?;
+                let r = diameter / 2.0;
+                if (0..3).any(|a| center[a] - r < dmin[a] || center[a] + r > dmax[a]) {
+                    bad(
+                        format!("{p}.center"),
+                        format!(
+                            "sphere of diameter {diameter} at {center:?} is outside the domain"
+                        ),
+                    )?;
+                }
+                (*diameter, format!("{p}.diameter"))
+            }
+        };
+        for (level, spec) in case.levels.iter() {
+            let need = 10.0 * spec.particle_radius;
+            if smallest < need {
+                bad(
+                    &field,
+                    format!(
+                        "smallest extent {smallest} m is below 10 particle radii \
+                         ({need} m) at level {level}"
+                    ),
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn wall(p: &str, wall: &mut Wall) -> V {
+    if !(1..=4).contains(&wall.layers()) {
+        bad(
+            format!("{p}.layers"),
+            format!("expected an integer in 1..=4, got {}", wall.layers()),
+        )?;
+    }
+    match wall {
+        Wall::Box { min, max, .. } => corners(p, min, max),
+        Wall::Plane {
+            point,
+            normal,
+            size,
+            ..
+        } => {
+            finite_all(&format!("{p}.point"), point)?;
+            *normal = unit(&format!("{p}.normal"), normal)?;
+            positive_all(&format!("{p}.size"), size)
+        }
+        Wall::HeightField {
+            origin,
+            spacing,
+            heights,
+            ..
+        } => {
+            finite_all(&format!("{p}.origin"), origin)?;
+            positive_all(&format!("{p}.spacing"), spacing)?;
+            let field = format!("{p}.heights");
+            let cols = heights.first().map_or(0, Vec::len);
+            if heights.len() < 2 || cols < 2 {
+                bad(&field, "expected at least 2 x 2 heights")?;
+            }
+            for (j, row) in heights.iter().enumerate() {
+                if row.len() != cols {
+                    bad(
+                        &field,
+                        format!("row {j} has {} values, row 0 has {cols}", row.len()),
+                    )?;
+                }
+                finite_all(&format!("{field}[{j}]"), row)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// `v` scaled to unit length; rejects zero and non-finite vectors.
+fn unit(field: &str, v: &Vec3) -> Result<Vec3, Bad> {
+    finite_all(field, v)?;
+    let m = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if m == 0.0 {
+        bad(field, "expected a non-zero vector, got [0, 0, 0]")?;
+    }
+    let s = v.map(|x| x / m);
+    let n = s.iter().map(|x| x * x).sum::<f64>().sqrt();
+    Ok(s.map(|x| x / n))
+}
+
+fn analysis(case: &Case) -> V {
+    if let Some(Analysis::Hydrostatic { settle_time }) = case.analysis {
+        let t = settle_time;
+        if !(t.is_finite() && t >= 0.0 && t < case.end_time) {
+            bad(
+                "analysis.settle_time",
+                format!(
+                    "expected a number in [0, end_time = {}), got {t}",
+                    case.end_time
+                ),
+            )?;
+        }
+    }
+    Ok(())
+}

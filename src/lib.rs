@@ -1,0 +1,42 @@
+//! splat: the case runner around the `splat-solver` SPH core. It reads a case file, builds
+//! the scene, drives the solver and writes metrics, series and ParaView frames.
+
+pub mod analysis;
+pub mod bench;
+pub mod case;
+pub mod io;
+pub mod run;
+pub mod scene;
+
+use std::path::Path;
+
+/// Errors of the runner; each names the file or stage it comes from.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The case file is invalid.
+    #[error(transparent)]
+    Case(#[from] case::CaseError),
+    /// The scene cannot be set up.
+    #[error("{0}")]
+    Setup(String),
+    /// The solver failed during the run.
+    #[error("solver: {0}")]
+    Solver(String),
+    /// Writing an output failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+impl RunError {
+    fn io(path: &Path, source: std::io::Error) -> Self {
+        RunError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+}

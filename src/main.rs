@@ -1,0 +1,221 @@
+//! The `splat` command line: run | check | bench.
+
+use clap::{Parser, Subcommand};
+use splat::case::{Level, load_case};
+use splat::run::{RunOptions, run};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "splat",
+    version,
+    about = "SPH droplet-impact reproduction suite (SI units)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case to its end time and write metrics.json, series.csv and frames.
+    Run {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Resolution level: smoke, coarse or paper.
+        #[arg(long, default_value = "coarse")]
+        level: Level,
+        /// Output directory (default runs/<case name>/<level>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Skip the VTU frames.
+        #[arg(long)]
+        no_frames: bool,
+    },
+    /// Validate a case and print its particle counts, estimated steps and memory.
+    Check {
+        /// Case file (TOML).
+        case: PathBuf,
+        /// Resolution level.
+        #[arg(long, default_value = "coarse")]
+        level: Level,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time the standard falling-block scene.
+    Bench {
+        /// Particles per block edge (45 gives 91,125).
+        #[arg(long, default_value_t = 45)]
+        n: usize,
+        /// Steps to time.
+        #[arg(long, default_value_t = 400)]
+        steps: usize,
+        /// Fixed time step [s].
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    match cli.command {
+        Command::Run {
+            case,
+            level,
+            out,
+            threads,
+            no_frames,
+        } => with_threads(threads, || {
+            let case = match load_case(&case) {
+                Ok(c) => c,
+                Err(e) => return fail(2, &e.to_string()),
+            };
+            if let Err(e) = case.particle_radius(level) {
+                return fail(2, &e.to_string());
+            }
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("runs").join(&case.name).join(level.as_str()));
+            match run(
+                &case,
+                &RunOptions {
+                    level,
+                    out: out.clone(),
+                    frames: !no_frames,
+                },
+            ) {
+                Ok(s) => {
+                    let m = &s.metrics;
+                    println!(
+                        "{}: {} particles, {} steps to t = {:e} s in {:.2} s; outputs in {}",
+                        case.name,
+                        m["particles"],
+                        m["steps"],
+                        m["sim_time"],
+                        m["wall_seconds"],
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(splat::RunError::Case(e)) => fail(2, &e.to_string()),
+                Err(e @ splat::RunError::Setup(_)) => fail(2, &e.to_string()),
+                Err(e) => fail(3, &e.to_string()),
+            }
+        }),
+        Command::Check { case, level, json } => {
+            let report = load_case(&case).and_then(|c| splat::scene::check(&c, level));
+            match report {
+                Ok(r) if json => {
+                    println!("{}", serde_json::to_string(&r).expect("report serialises"));
+                    ExitCode::SUCCESS
+                }
+                Ok(r) => {
+                    println!(
+                        "case {} at level {} (particle radius {:e} m)",
+                        r.case, r.level, r.particle_radius
+                    );
+                    println!("  particles           {}", r.particles);
+                    println!("  fluid particles     {}", r.fluid_particles);
+                    println!("  boundary particles  {}", r.boundary_particles);
+                    println!("  estimated steps     {}", r.estimated_steps);
+                    println!(
+                        "  estimated memory    {:.1} MiB",
+                        r.estimated_memory_bytes as f64 / 1048576.0
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(2, &e.to_string()),
+            }
+        }
+        Command::Bench {
+            n,
+            steps,
+            dt,
+            threads,
+            json,
+        } => with_threads(threads, || {
+            if n == 0 || steps == 0 || !(dt > 0.0 && dt.is_finite()) {
+                return fail(
+                    2,
+                    "bench: --n and --steps must be >= 1 and --dt a positive number of seconds",
+                );
+            }
+            match splat::bench::run(&splat::bench::BenchOptions { n, steps, dt }) {
+                Ok(r) if json => {
+                    println!("{}", serde_json::to_string(&r).expect("bench serialises"));
+                    ExitCode::SUCCESS
+                }
+                Ok(r) => {
+                    println!(
+                        "bench: {} particles, {} steps, dt {:e} s, {} thread(s)",
+                        r["particles"], r["steps"], r["dt"], r["threads"]
+                    );
+                    println!(
+                        "  particle-steps/s per thread  {:.0}",
+                        r["particle_steps_per_second_per_thread"]
+                    );
+                    println!(
+                        "  pressure iterations (mean)   {:.2}",
+                        r["pressure_iterations_mean"]
+                    );
+                    println!(
+                        "  divergence iterations (mean) {:.2}",
+                        r["divergence_iterations_mean"]
+                    );
+                    if let Some(b) = r.get("peak_bytes_per_particle") {
+                        println!("  peak memory per particle     {:.0} B", b);
+                    }
+                    for (k, v) in r.iter().filter(|(k, _)| k.starts_with("time_")) {
+                        println!(
+                            "  {:<28} {:.3} s ({:.1} ms/step)",
+                            k,
+                            v,
+                            1e3 * v / steps as f64
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(3, &e.to_string()),
+            }
+        }),
+    }
+}
+
+fn fail(code: u8, msg: &str) -> ExitCode {
+    eprintln!("error: {msg}");
+    ExitCode::from(code)
+}
+
+fn with_threads(threads: Option<usize>, f: impl FnOnce() -> ExitCode + Send) -> ExitCode {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return fail(2, "--threads must be >= 1");
+        }
+        b = b.num_threads(n);
+    }
+    match b.build() {
+        Ok(pool) => pool.install(f),
+        Err(e) => fail(2, &format!("cannot start threads: {e}")),
+    }
+}

@@ -1,0 +1,291 @@
+//! `splat run`: drives the solver over a case and writes metrics, series and frames.
+
+use crate::RunError;
+use crate::analysis;
+use crate::case::{Analysis, Case, Level};
+use crate::io::atomic::write_atomic;
+use crate::io::vtk::{Field, FieldData, PvdEntry, write_pvd, write_vtu};
+use splat_solver::pipeline::Solver;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Options of one run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Resolution level.
+    pub level: Level,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Write VTU frames (off for quick checks).
+    pub frames: bool,
+}
+
+/// What a finished run reports.
+pub struct RunSummary {
+    /// Flat metrics, also in `metrics.json`.
+    pub metrics: BTreeMap<String, f64>,
+}
+
+/// Series columns: one row per output time.
+struct Series {
+    header: Vec<&'static str>,
+    text: String,
+}
+
+impl Series {
+    fn row(&mut self, values: &[f64]) {
+        let cells: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
+        let _ = writeln!(self.text, "{}", cells.join(","));
+    }
+}
+
+/// Runs `case` to its end time, writing outputs into `opts.out` (created if needed).
+pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
+    let wall = Instant::now();
+    let mut solver = crate::scene::build(case, opts.level)?;
+    let frames_dir = opts.out.join("frames");
+    std::fs::create_dir_all(&frames_dir).map_err(|e| RunError::io(&frames_dir, e))?;
+    write_boundary(&solver, &opts.out.join("boundary.vtu"))?;
+
+    let g = nalgebra::Vector3::from(case.physics.gravity).norm();
+    let mut header = vec![
+        "t",
+        "steps",
+        "dt",
+        "kinetic_energy",
+        "avg_density_error",
+        "max_density_error",
+        "pressure_iterations",
+        "divergence_iterations",
+    ];
+    match case.analysis {
+        Some(Analysis::Hydrostatic { .. }) => header.extend(["pressure_error", "max_velocity"]),
+        Some(Analysis::DamBreak {}) => header.push("front_x"),
+        None => {}
+    }
+    let mut series = Series {
+        text: header.join(",") + "\n",
+        header,
+    };
+    let mut pvd = Vec::new();
+    let mut m = Accum::default();
+    let mut last = StepStats::default();
+    let mut settle_max_v: f64 = 0.0;
+
+    let mut next_out = 0.0;
+    let mut frame = 0usize;
+    let eps = 1e-9 * case.end_time;
+    loop {
+        let t = solver.time();
+        if t >= next_out - eps {
+            let compression = analysis::max_compression(&solver);
+            m.max_density_error = m.max_density_error.max(compression);
+            let mut row = vec![
+                t,
+                solver.steps() as f64,
+                last.dt,
+                solver.particles.kinetic_energy(),
+                last.avg_density_error,
+                compression,
+                last.mean_pressure(),
+                last.mean_divergence(),
+            ];
+            match case.analysis {
+                Some(Analysis::Hydrostatic { settle_time }) => {
+                    let vmax = analysis::max_speed(&solver);
+                    if t >= settle_time - eps {
+                        settle_max_v = settle_max_v.max(vmax);
+                    }
+                    row.extend([analysis::hydrostatic_pressure_error(&solver, g), vmax]);
+                }
+                Some(Analysis::DamBreak {}) => row.push(analysis::front_x(&solver)),
+                None => {}
+            }
+            debug_assert_eq!(row.len(), series.header.len());
+            series.row(&row);
+            if opts.frames {
+                let name = format!("{frame:05}.vtu");
+                write_frame(&solver, &frames_dir.join(&name))?;
+                pvd.push(PvdEntry {
+                    time: t,
+                    file: format!("frames/{name}"),
+                });
+            }
+            frame += 1;
+            last = StepStats::default();
+            next_out = frame as f64 * case.output_interval;
+        }
+        if t >= case.end_time - eps {
+            break;
+        }
+        let cap = next_out.min(case.end_time) - t;
+        let info = solver
+            .step_capped(cap)
+            .map_err(|e| RunError::Solver(e.to_string()))?;
+        last.add(&info);
+        m.add(&info);
+    }
+
+    let mut metrics = BTreeMap::new();
+    let nf = solver.particles.len();
+    metrics.insert("particles".into(), (nf + solver.boundary.len()) as f64);
+    metrics.insert("fluid_particles".into(), nf as f64);
+    metrics.insert("boundary_particles".into(), solver.boundary.len() as f64);
+    metrics.insert("steps".into(), solver.steps() as f64);
+    metrics.insert("sim_time".into(), solver.time());
+    metrics.insert("max_density_error".into(), m.max_density_error);
+    metrics.insert(
+        "pressure_iterations_mean".into(),
+        m.pressure as f64 / m.steps.max(1) as f64,
+    );
+    metrics.insert(
+        "divergence_iterations_mean".into(),
+        m.divergence as f64 / m.steps.max(1) as f64,
+    );
+    metrics.insert("unconverged_steps".into(), m.unconverged as f64);
+    metrics.insert("dt_clamped_steps".into(), m.clamped as f64);
+    match case.analysis {
+        Some(Analysis::Hydrostatic { .. }) => {
+            metrics.insert(
+                "hydrostatic_pressure_error".into(),
+                analysis::hydrostatic_pressure_error(&solver, g),
+            );
+            metrics.insert("max_velocity".into(), settle_max_v);
+        }
+        Some(Analysis::DamBreak {}) => {
+            metrics.insert("front_x".into(), analysis::front_x(&solver));
+        }
+        None => {}
+    }
+    for (name, secs) in solver.times.entries() {
+        metrics.insert(format!("time_{name}"), secs);
+    }
+    metrics.insert("threads".into(), rayon::current_num_threads() as f64);
+
+    let series_path = opts.out.join("series.csv");
+    write_atomic(&series_path, series.text.as_bytes())
+        .map_err(|e| RunError::io(&series_path, e))?;
+    if opts.frames {
+        let p = opts.out.join("frames.pvd");
+        write_pvd(&p, &pvd).map_err(|e| RunError::io(&p, e))?;
+    }
+    metrics.insert("wall_seconds".into(), wall.elapsed().as_secs_f64());
+    let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise") + "\n";
+    let mp = opts.out.join("metrics.json");
+    write_atomic(&mp, json.as_bytes()).map_err(|e| RunError::io(&mp, e))?;
+    Ok(RunSummary { metrics })
+}
+
+/// Metric keys that measure the machine, not the physics (excluded from determinism checks).
+pub fn is_timing_key(key: &str) -> bool {
+    key == "wall_seconds" || key == "threads" || key.starts_with("time_")
+}
+
+#[derive(Default)]
+struct Accum {
+    steps: u64,
+    pressure: u64,
+    divergence: u64,
+    unconverged: u64,
+    clamped: u64,
+    max_density_error: f64,
+}
+
+impl Accum {
+    fn add(&mut self, info: &splat_solver::pipeline::StepInfo) {
+        self.steps += 1;
+        self.pressure += info.density.iterations as u64;
+        self.divergence += info.divergence.iterations as u64;
+        self.unconverged += u64::from(!info.density.converged);
+        self.clamped += u64::from(info.dt_clamped);
+    }
+}
+
+/// Statistics since the last output row.
+#[derive(Default)]
+struct StepStats {
+    steps: u64,
+    pressure: u64,
+    divergence: u64,
+    dt: f64,
+    avg_density_error: f64,
+}
+
+impl StepStats {
+    fn add(&mut self, info: &splat_solver::pipeline::StepInfo) {
+        self.steps += 1;
+        self.pressure += info.density.iterations as u64;
+        self.divergence += info.divergence.iterations as u64;
+        self.dt = info.dt;
+        self.avg_density_error = info.density.avg_error;
+    }
+    fn mean_pressure(&self) -> f64 {
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.pressure as f64 / self.steps as f64
+        }
+    }
+    fn mean_divergence(&self) -> f64 {
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.divergence as f64 / self.steps as f64
+        }
+    }
+}
+
+fn write_frame(solver: &Solver, path: &Path) -> Result<(), RunError> {
+    let p = &solver.particles;
+    let phase: Vec<u8> = p.phase.iter().map(|&ph| ph as u8).collect();
+    let material: Vec<u32> = p.material.iter().map(|&m| m as u32).collect();
+    let fields = [
+        Field {
+            name: "velocity",
+            data: FieldData::Vec3(&p.v),
+        },
+        Field {
+            name: "density",
+            data: FieldData::F64(&p.density),
+        },
+        Field {
+            name: "pressure",
+            data: FieldData::F64(&p.pressure),
+        },
+        Field {
+            name: "mass",
+            data: FieldData::F64(&p.mass),
+        },
+        Field {
+            name: "phase",
+            data: FieldData::U8(&phase),
+        },
+        Field {
+            name: "material",
+            data: FieldData::U32(&material),
+        },
+        Field {
+            name: "id",
+            data: FieldData::U32(&p.id),
+        },
+    ];
+    write_vtu(path, &p.x, &fields).map_err(|e| RunError::io(path, e))
+}
+
+fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunError> {
+    let b = &solver.boundary;
+    let wall: Vec<u32> = b.wall.iter().map(|&w| w as u32).collect();
+    let fields = [
+        Field {
+            name: "volume",
+            data: FieldData::F64(&b.volume),
+        },
+        Field {
+            name: "wall",
+            data: FieldData::U32(&wall),
+        },
+    ];
+    write_vtu(path, &b.x, &fields).map_err(|e| RunError::io(path, e))
+}

@@ -1,0 +1,187 @@
+//! Builds a solver from a case at a level: fluid lattices, wall samplings, parameters.
+
+use crate::case::{BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
+use splat_solver::Vec3;
+use splat_solver::domain::Domain;
+use splat_solver::kernel::KernelKind;
+use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
+use splat_solver::model::xsph_monaghan1989::Xsph;
+use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
+use splat_solver::sampling::{self, HeightField};
+use splat_solver::state::ParticleSet;
+
+/// Estimated heap bytes per fluid particle (state, neighbour lists of ~30 pairs, grid,
+/// scratch); `splat bench` measures the real figure.
+pub const BYTES_PER_FLUID: usize = 700;
+/// Estimated heap bytes per wall particle (position, volume, wall id, grid entry).
+pub const BYTES_PER_WALL: usize = 90;
+
+fn v3(a: [f64; 3]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+/// Particles a case produces at a level, before any simulation.
+pub struct Particles {
+    /// Dynamic (fluid) particles.
+    pub fluid: ParticleSet,
+    /// Wall particles.
+    pub walls: WallParticles,
+}
+
+/// Samples every fluid body and wall of `case` at `level`.
+pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseError> {
+    let r = case.particle_radius(level)?;
+    let s = 2.0 * r;
+    let vol = s * s * s;
+    let mut fluid = ParticleSet::default();
+    for body in &case.fluid {
+        let m = case
+            .materials
+            .iter()
+            .position(|m| m.name == body.material())
+            .unwrap_or(0);
+        let rho = case.materials[m].density;
+        let (xs, v) = match body {
+            FluidBody::Block {
+                min, max, velocity, ..
+            } => (sampling::block(v3(*min), v3(*max), s), v3(*velocity)),
+            FluidBody::Sphere {
+                center,
+                diameter,
+                velocity,
+                ..
+            } => (sampling::sphere(v3(*center), *diameter, s), v3(*velocity)),
+        };
+        for x in xs {
+            fluid.push_fluid(x, v, vol, rho, m as u16);
+        }
+    }
+    let akinci = case.solver.boundary_volume == BoundaryVolume::Akinci2012;
+    let mut walls = WallParticles::default();
+    for (k, wall) in case.walls.iter().enumerate() {
+        let layers = wall.layers() as usize;
+        let sample = match wall {
+            Wall::Box {
+                min, max, open_top, ..
+            } => sampling::box_walls(v3(*min), v3(*max), s, layers, *open_top),
+            Wall::Plane {
+                point,
+                normal,
+                size,
+                ..
+            } => sampling::plane(v3(*point), v3(*normal), *size, s, layers),
+            Wall::HeightField {
+                origin,
+                spacing,
+                heights,
+                ..
+            } => HeightField {
+                origin: *origin,
+                spacing: *spacing,
+                heights: heights.clone(),
+            }
+            .sample(s, layers),
+        };
+        walls.push(k as u16, sample, akinci);
+    }
+    Ok(Particles { fluid, walls })
+}
+
+/// Solver parameters of a case at a level.
+pub fn params(case: &Case, level: Level) -> Result<SolverParams, crate::case::CaseError> {
+    let s = &case.solver;
+    Ok(SolverParams {
+        kernel: match s.kernel {
+            KernelChoice::CubicSpline => KernelKind::CubicSpline,
+            KernelChoice::WendlandC2 => KernelKind::WendlandC2,
+        },
+        particle_radius: case.particle_radius(level)?,
+        cfl_factor: s.cfl_factor,
+        dt_min: s.dt_min,
+        dt_max: s.dt_max,
+        dt_initial: s.dt_initial,
+        dt_fixed: None,
+        dfsph: DfsphParams {
+            density_tolerance: s.density_tolerance,
+            divergence_tolerance: s.divergence_tolerance,
+            max_iterations: s.max_iterations,
+            min_density_iterations: s.min_density_iterations,
+            min_divergence_iterations: 1,
+        },
+        divergence_solver: s.divergence_solver,
+        reorder_interval: s.reorder_interval,
+        gravity: v3(case.physics.gravity),
+    })
+}
+
+/// The solver's domain of a case.
+pub fn domain(case: &Case) -> Domain {
+    Domain {
+        min: v3(case.domain.min),
+        max: v3(case.domain.max),
+        periodic: case.domain.periodic,
+    }
+}
+
+/// A ready solver for `case` at `level`, with the case's models as stages.
+pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
+    let parts = sample(case, level)?;
+    let mut solver = Solver::new(params(case, level)?, domain(case), parts.fluid, parts.walls)
+        .map_err(|e| crate::RunError::Setup(format!("{}: {e}", case.source.display())))?;
+    if case.physics.xsph > 0.0 {
+        solver.add_stage(Box::new(Xsph::new(case.physics.xsph)));
+    }
+    Ok(solver)
+}
+
+/// Counts and estimates that `splat check` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CheckReport {
+    pub case: String,
+    pub level: String,
+    pub particle_radius: f64,
+    pub particles: usize,
+    pub fluid_particles: usize,
+    pub boundary_particles: usize,
+    pub substrate_particles: usize,
+    pub estimated_steps: u64,
+    pub estimated_memory_bytes: usize,
+}
+
+/// Samples the case and estimates steps and memory without running.
+pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::CaseError> {
+    let r = case.particle_radius(level)?;
+    let parts = sample(case, level)?;
+    let nf = parts.fluid.len();
+    let nb = parts.walls.x.len();
+    // Speed scale: the fastest initial velocity or free fall over the domain height.
+    let v0 = case
+        .fluid
+        .iter()
+        .map(|b| match b {
+            FluidBody::Block { velocity, .. } | FluidBody::Sphere { velocity, .. } => {
+                v3(*velocity).norm()
+            }
+        })
+        .fold(0.0, f64::max);
+    let g = v3(case.physics.gravity).norm();
+    let height = case.domain.max[2] - case.domain.min[2];
+    let v = v0.max((2.0 * g * height).sqrt());
+    let mut dt = if v > 0.0 {
+        case.solver.cfl_factor * 2.0 * r / v
+    } else {
+        case.solver.dt_max
+    };
+    dt = dt.clamp(case.solver.dt_min, case.solver.dt_max);
+    Ok(CheckReport {
+        case: case.name.clone(),
+        level: level.to_string(),
+        particle_radius: r,
+        particles: nf + nb,
+        fluid_particles: nf,
+        boundary_particles: nb,
+        substrate_particles: 0,
+        estimated_steps: (case.end_time / dt).ceil() as u64,
+        estimated_memory_bytes: nf * BYTES_PER_FLUID + nb * BYTES_PER_WALL,
+    })
+}

@@ -1,0 +1,635 @@
+//! Case-file schema, loader and validation.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use splat::case::{
+    Analysis, CaseError, FluidBody, KernelChoice, Level, Wall, load_case, parse_case,
+};
+
+const FILE: &str = "cases/test.toml";
+
+/// A complete case using every key.
+const FULL: &str = r#"
+name = "full-case_1"
+description = "every key"
+end_time = 1.0
+output_interval = 0.05
+
+[levels.smoke]
+particle_radius = 0.01
+[levels.coarse]
+particle_radius = 0.005
+[levels.paper]
+particle_radius = 0.0025
+
+[physics]
+gravity = [0.0, 0.0, -9.81]
+
+[solver]
+kernel = "wendland_c2"
+cfl_factor = 0.4
+dt_min = 1e-12
+dt_max = 1e-3
+dt_initial = 1e-4
+density_tolerance = 1e-4
+divergence_tolerance = 1e-3
+max_iterations = 100
+min_density_iterations = 2
+divergence_solver = true
+reorder_interval = 16
+
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+periodic = [false, false, false]
+
+[[materials]]
+name = "water"
+density = 1000.0
+
+[[fluid]]
+shape = "block"
+material = "water"
+min = [0.1, 0.1, 0.1]
+max = [0.5, 0.5, 0.5]
+velocity = [0.0, 0.0, 0.0]
+
+[[fluid]]
+shape = "sphere"
+material = "water"
+center = [0.7, 0.7, 0.7]
+diameter = 0.2
+velocity = [1.0, 0.0, 0.0]
+
+[[walls]]
+shape = "box"
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+open_top = true
+layers = 3
+
+[[walls]]
+shape = "plane"
+point = [0.5, 0.5, 0.0]
+normal = [0.0, 0.0, 2.0]
+size = [1.0, 1.0]
+layers = 2
+
+[[walls]]
+shape = "height_field"
+origin = [0.0, 0.0]
+spacing = [0.01, 0.01]
+heights = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0]]
+layers = 1
+
+[analysis]
+kind = "hydrostatic"
+settle_time = 0.5
+"#;
+
+/// The smallest valid case: only required keys.
+const MINIMAL: &str = r#"
+name = "min"
+end_time = 2.0
+output_interval = 0.1
+[levels.coarse]
+particle_radius = 0.005
+[domain]
+min = [0.0, 0.0, 0.0]
+max = [1.0, 1.0, 1.0]
+[[materials]]
+name = "water"
+density = 1000.0
+[[fluid]]
+shape = "block"
+material = "water"
+min = [0, 0, 0]
+max = [0.5, 0.5, 0.5]
+"#;
+
+fn parse(text: &str) -> Result<splat::case::Case, CaseError> {
+    parse_case(text, Path::new(FILE))
+}
+
+/// `FULL` with the first occurrence of `from` replaced by `to`.
+fn full_with(from: &str, to: &str) -> String {
+    assert!(FULL.contains(from), "test pattern {from:?} not in FULL");
+    FULL.replacen(from, to, 1)
+}
+
+/// Asserts `text` fails with a message naming the file and `field`.
+fn assert_fails(text: &str, field: &str) -> String {
+    let err = parse(text).expect_err("case should be rejected");
+    let msg = err.to_string();
+    assert!(msg.starts_with(FILE), "no file path first in: {msg}");
+    assert!(msg.contains(field), "field {field:?} not named in: {msg}");
+    msg
+}
+
+#[test]
+fn full_case_parses() {
+    let case = parse(FULL).unwrap();
+    assert_eq!(case.name, "full-case_1");
+    assert_eq!(case.source, Path::new(FILE));
+    assert_eq!(case.solver.kernel, KernelChoice::WendlandC2);
+    assert_eq!(case.solver.dt_initial, Some(1e-4));
+    assert_eq!(case.fluid.len(), 2);
+    assert!(matches!(case.fluid[1], FluidBody::Sphere { diameter, .. } if diameter == 0.2));
+    assert_eq!(case.walls.len(), 3);
+    match &case.walls[1] {
+        Wall::Plane { normal, .. } => assert_eq!(*normal, [0.0, 0.0, 1.0], "normalised"),
+        w => panic!("expected a plane, got {w:?}"),
+    }
+    assert!(
+        matches!(case.analysis, Some(Analysis::Hydrostatic { settle_time }) if settle_time == 0.5)
+    );
+    assert_eq!(case.material("water").unwrap().density, 1000.0);
+    assert!(case.material("oil").is_none());
+    assert_eq!(case.particle_radius(Level::Paper).unwrap(), 0.0025);
+    assert_eq!(
+        case.resolve_path(Path::new("a.csv")),
+        Path::new("cases/a.csv")
+    );
+}
+
+#[test]
+fn docs_example_parses() {
+    let doc = include_str!("../docs/case-file.md");
+    let example = doc
+        .split("```toml")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
+    let case = parse(example).unwrap();
+    assert_eq!(case.name, "hydrostatic");
+}
+
+#[test]
+fn minimal_case_gets_defaults() {
+    let case = parse(MINIMAL).unwrap();
+    assert_eq!(case.description, "");
+    assert_eq!(case.physics.gravity, [0.0, 0.0, -9.81]);
+    let s = &case.solver;
+    assert_eq!(s.kernel, KernelChoice::CubicSpline);
+    assert_eq!(s.cfl_factor, 0.4);
+    assert_eq!((s.dt_min, s.dt_max, s.dt_initial), (1e-12, 1e-3, None));
+    assert_eq!((s.density_tolerance, s.divergence_tolerance), (1e-4, 1e-3));
+    assert_eq!((s.max_iterations, s.min_density_iterations), (100, 2));
+    assert!(s.divergence_solver);
+    assert_eq!(s.reorder_interval, 16);
+    assert_eq!(case.domain.periodic, [false; 3]);
+    assert!(case.walls.is_empty() && case.analysis.is_none());
+    match &case.fluid[0] {
+        FluidBody::Block { velocity, .. } => assert_eq!(*velocity, [0.0; 3]),
+        b => panic!("expected a block, got {b:?}"),
+    }
+}
+
+#[test]
+fn defaults_in_variants_and_dam_break() {
+    let text = format!(
+        "{MINIMAL}\n[[walls]]\nshape = \"box\"\nmin = [0,0,0]\nmax = [1,1,1]\n\
+         [analysis]\nkind = \"dam_break\"\n"
+    );
+    let case = parse(&text).unwrap();
+    assert!(matches!(
+        case.walls[0],
+        Wall::Box {
+            open_top: false,
+            layers: 2,
+            ..
+        }
+    ));
+    assert!(matches!(case.analysis, Some(Analysis::DamBreak {})));
+}
+
+#[test]
+fn resolved_case_round_trips_through_json_and_toml() {
+    let case = parse(FULL).unwrap();
+    let json = serde_json::to_string(&case).unwrap();
+    assert!(json.contains(r#""shape":"height_field""#), "{json}");
+    let again = parse(&toml::to_string(&case).unwrap()).unwrap();
+    assert_eq!(serde_json::to_string(&again).unwrap(), json);
+}
+
+#[test]
+fn unknown_keys_are_rejected_everywhere() {
+    let m = assert_fails(&format!("colour = 1\n{FULL}"), "colour");
+    assert!(m.contains("unknown field"), "{m}");
+    let m = assert_fails(&full_with("cfl_factor = 0.4", "cfl = 0.4"), "solver.cfl");
+    assert!(m.contains("unknown field `cfl`"), "{m}");
+    for (from, to, field) in [
+        ("diameter = 0.2", "diameter = 0.2\nradius = 0.1", "radius"),
+        (
+            "open_top = true",
+            "open_top = true\nthickness = 1",
+            "thickness",
+        ),
+        ("layers = 2", "layers = 2\ntangent = [1, 0, 0]", "tangent"),
+        ("settle_time = 0.5", "settle_time = 0.5\nprobe = 1", "probe"),
+        (
+            "density = 1000.0",
+            "density = 1000.0\nviscosity = 1",
+            "viscosity",
+        ),
+        ("periodic = [", "wrap = 1\nperiodic = [", "wrap"),
+        (
+            "particle_radius = 0.01",
+            "particle_radius = 0.01\nh = 1",
+            "h",
+        ),
+        ("gravity =", "g = 1\ngravity =", "g"),
+        (
+            "[levels.paper]",
+            "[levels.fine]\nparticle_radius = 1\n[levels.paper]",
+            "fine",
+        ),
+    ] {
+        let m = assert_fails(&full_with(from, to), field);
+        assert!(m.contains(&format!("unknown field `{field}`")), "{m}");
+    }
+    let dam = format!("{MINIMAL}\n[analysis]\nkind = \"dam_break\"\nx = 1\n");
+    assert!(assert_fails(&dam, "x").contains("unknown field `x`"));
+}
+
+#[test]
+fn parse_errors_name_the_field_path() {
+    let err = parse(&full_with("cfl_factor = 0.4", "cfl = 0.4")).unwrap_err();
+    assert_eq!(err.field(), Some("solver.cfl"));
+    let err = parse(&full_with("diameter = 0.2", "diameter = \"big\"")).unwrap_err();
+    assert_eq!(err.field(), Some("fluid[1].diameter"), "{err}");
+    let err = parse(&full_with("layers = 1", "layers = -1")).unwrap_err();
+    assert_eq!(err.field(), Some("walls[2].layers"), "{err}");
+    for (from, to, field) in [
+        (
+            "diameter = 0.2",
+            "diameter = 0.2\nmin = [0, 0, 0]",
+            "fluid[1].min",
+        ),
+        ("diameter = 0.2", "", "fluid[1].diameter"),
+        ("shape = \"plane\"", "", "walls[1].shape"),
+        ("settle_time = 0.5", "", "analysis.settle_time"),
+        ("end_time = 1.0", "", "end_time"),
+        ("[levels.paper]", "[levels.fine]", "levels.fine"),
+        (
+            "heights = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            "heights = [\n  [0.0, 0.0],\n  [0.0, \"a\"],\n]",
+            "walls[2].heights",
+        ),
+    ] {
+        let err = parse(&full_with(from, to)).unwrap_err();
+        assert_eq!(err.field(), Some(field), "{err}");
+        assert!(
+            err.to_string().contains("TOML parse error at line"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn missing_and_mistyped_fields() {
+    assert_fails(&full_with("end_time = 1.0", ""), "end_time");
+    assert_fails(&full_with("name = \"full-case_1\"", ""), "name");
+    assert_fails(&full_with("diameter = 0.2", ""), "diameter");
+    assert_fails(&full_with("shape = \"plane\"", ""), "shape");
+    assert_fails(
+        &MINIMAL.replace("[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]", ""),
+        "domain",
+    );
+    let m = assert_fails(
+        &full_with("end_time = 1.0", "end_time = \"1.0\""),
+        "end_time",
+    );
+    assert!(m.contains("invalid type"), "{m}");
+    assert_fails(
+        &full_with("max_iterations = 100", "max_iterations = 1.5"),
+        "max_iterations",
+    );
+    assert_fails(
+        &full_with("divergence_solver = true", "divergence_solver = 1"),
+        "divergence_solver",
+    );
+    assert_fails(
+        &full_with("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81]"),
+        "gravity",
+    );
+    assert_fails(&full_with("shape = \"sphere\"", "shape = \"cone\""), "cone");
+    assert_fails(
+        &full_with("kernel = \"wendland_c2\"", "kernel = \"gauss\""),
+        "kernel",
+    );
+    assert_fails(
+        &full_with("kind = \"hydrostatic\"", "kind = \"poiseuille\""),
+        "poiseuille",
+    );
+}
+
+#[test]
+fn out_of_range_values() {
+    let cases: &[(&str, &str, &str)] = &[
+        ("name = \"full-case_1\"", "name = \"bad name!\"", "name"),
+        ("name = \"full-case_1\"", "name = \"\"", "name"),
+        ("end_time = 1.0", "end_time = 0.0", "end_time"),
+        ("end_time = 1.0", "end_time = inf", "end_time"),
+        (
+            "output_interval = 0.05",
+            "output_interval = 1.5",
+            "output_interval",
+        ),
+        (
+            "output_interval = 0.05",
+            "output_interval = -1.0",
+            "output_interval",
+        ),
+        (
+            "particle_radius = 0.005",
+            "particle_radius = 0.0",
+            "levels.coarse.particle_radius",
+        ),
+        (
+            "gravity = [0.0, 0.0, -9.81]",
+            "gravity = [0.0, nan, -9.81]",
+            "physics.gravity",
+        ),
+        ("cfl_factor = 0.4", "cfl_factor = 1.5", "solver.cfl_factor"),
+        ("cfl_factor = 0.4", "cfl_factor = 0.0", "solver.cfl_factor"),
+        ("dt_min = 1e-12", "dt_min = 0.0", "solver.dt_min"),
+        ("dt_max = 1e-3", "dt_max = 1e-13", "solver.dt_max"),
+        ("dt_initial = 1e-4", "dt_initial = 1.0", "solver.dt_initial"),
+        (
+            "density_tolerance = 1e-4",
+            "density_tolerance = 0.2",
+            "solver.density_tolerance",
+        ),
+        (
+            "divergence_tolerance = 1e-3",
+            "divergence_tolerance = 0.0",
+            "solver.divergence_tolerance",
+        ),
+        (
+            "max_iterations = 100",
+            "max_iterations = 0",
+            "solver.max_iterations",
+        ),
+        (
+            "min_density_iterations = 2",
+            "min_density_iterations = 0",
+            "solver.min_density_iterations",
+        ),
+        (
+            "min_density_iterations = 2",
+            "min_density_iterations = 101",
+            "solver.min_density_iterations",
+        ),
+        (
+            "reorder_interval = 16",
+            "reorder_interval = 0",
+            "solver.reorder_interval",
+        ),
+        (
+            "max = [1.0, 1.0, 1.0]",
+            "max = [1.0, 0.0, 1.0]",
+            "domain.max",
+        ),
+        ("density = 1000.0", "density = -1.0", "materials[0].density"),
+        (
+            "max = [0.5, 0.5, 0.5]",
+            "max = [0.5, 0.1, 0.5]",
+            "fluid[0].max",
+        ),
+        (
+            "max = [0.5, 0.5, 0.5]",
+            "max = [0.5, 1.5, 0.5]",
+            "fluid[0].max",
+        ),
+        (
+            "velocity = [1.0, 0.0, 0.0]",
+            "velocity = [1.0, inf, 0.0]",
+            "fluid[1].velocity",
+        ),
+        ("diameter = 0.2", "diameter = -0.2", "fluid[1].diameter"),
+        (
+            "center = [0.7, 0.7, 0.7]",
+            "center = [0.95, 0.7, 0.7]",
+            "fluid[1].center",
+        ),
+        ("layers = 3", "layers = 5", "walls[0].layers"),
+        ("layers = 1", "layers = 0", "walls[2].layers"),
+        (
+            "min = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\nopen_top",
+            "min = [2.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\nopen_top",
+            "walls[0].max",
+        ),
+        (
+            "normal = [0.0, 0.0, 2.0]",
+            "normal = [0.0, 0.0, 0.0]",
+            "walls[1].normal",
+        ),
+        ("size = [1.0, 1.0]", "size = [1.0, 0.0]", "walls[1].size"),
+        (
+            "spacing = [0.01, 0.01]",
+            "spacing = [0.01, -1.0]",
+            "walls[2].spacing",
+        ),
+        (
+            "heights = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            "heights = [[0.0, 0.0, 0.0]]",
+            "walls[2].heights",
+        ),
+        (
+            "heights = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            "heights = [[0.0, 0.0], [0.0, 0.1, 0.0]]",
+            "walls[2].heights",
+        ),
+        (
+            "heights = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            "heights = [[0.0, 0.0], [0.0, nan]]",
+            "walls[2].heights",
+        ),
+        (
+            "settle_time = 0.5",
+            "settle_time = 1.0",
+            "analysis.settle_time",
+        ),
+        (
+            "settle_time = 0.5",
+            "settle_time = -0.1",
+            "analysis.settle_time",
+        ),
+    ];
+    for (from, to, field) in cases {
+        let err = parse(&full_with(from, to)).expect_err(to);
+        let msg = err.to_string();
+        assert!(msg.starts_with(FILE), "{msg}");
+        assert!(msg.contains(&format!("field `{field}")), "{to}: {msg}");
+    }
+    let m = assert_fails(
+        &full_with("cfl_factor = 0.4", "cfl_factor = 1.5"),
+        "solver.cfl_factor",
+    );
+    assert_eq!(
+        m,
+        "cases/test.toml: field `solver.cfl_factor`: expected a number in (0, 1], got 1.5"
+    );
+}
+
+#[test]
+fn fluid_bodies_must_span_ten_radii_at_every_level() {
+    let m = assert_fails(
+        &full_with("diameter = 0.2", "diameter = 0.05"),
+        "fluid[1].diameter",
+    );
+    assert!(m.contains("level smoke"), "{m}");
+    let coarse_only = MINIMAL.replace("max = [0.5, 0.5, 0.5]", "max = [0.5, 0.04, 0.5]");
+    let m = assert_fails(&coarse_only, "fluid[0]");
+    assert!(m.contains("level coarse"), "{m}");
+    assert!(parse(&MINIMAL.replace("max = [0.5, 0.5, 0.5]", "max = [0.5, 0.05, 0.5]")).is_ok());
+}
+
+#[test]
+fn structural_requirements() {
+    let m = assert_fails(
+        &full_with("material = \"water\"", "material = \"oil\""),
+        "fluid[0].material",
+    );
+    assert!(m.contains("oil") && m.contains("water"), "{m}");
+    assert_fails(
+        &full_with("name = \"water\"", "name = \"\""),
+        "materials[0].name",
+    );
+    let dup = full_with(
+        "[[fluid]]",
+        "[[materials]]\nname = \"water\"\ndensity = 1.0\n[[fluid]]",
+    );
+    assert_fails(&dup, "materials[1].name");
+    let no_levels = MINIMAL.replace("[levels.coarse]\nparticle_radius = 0.005", "");
+    assert_fails(&no_levels, "levels");
+    let no_fluid = MINIMAL.split("[[fluid]]").next().unwrap().to_string();
+    assert_fails(&no_fluid, "fluid");
+}
+
+#[test]
+fn missing_level_is_an_error() {
+    let case = parse(MINIMAL).unwrap();
+    assert_eq!(case.particle_radius(Level::Coarse).unwrap(), 0.005);
+    let msg = case.particle_radius(Level::Paper).unwrap_err().to_string();
+    assert_eq!(
+        msg,
+        "cases/test.toml: field `levels.paper.particle_radius`: this case defines no paper level"
+    );
+}
+
+#[test]
+fn level_names() {
+    for level in Level::ALL {
+        assert_eq!(level.as_str().parse::<Level>().unwrap(), level);
+        assert_eq!(level.to_string(), level.as_str());
+        assert_eq!(
+            serde_json::to_string(&level).unwrap(),
+            format!("\"{level}\"")
+        );
+    }
+    assert_eq!("smoke".parse::<Level>().unwrap(), Level::Smoke);
+    let msg = "Paper".parse::<Level>().unwrap_err().to_string();
+    assert!(
+        msg.contains("Paper") && msg.contains("smoke, coarse, paper"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn load_case_reads_files() {
+    let dir = std::env::temp_dir().join(format!("splat-case-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ok.toml");
+    std::fs::write(&path, MINIMAL).unwrap();
+    assert_eq!(load_case(&path).unwrap().source, path);
+    let missing = dir.join("missing.toml");
+    let msg = load_case(&missing).unwrap_err().to_string();
+    assert!(msg.starts_with(&missing.display().to_string()), "{msg}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn deeply_nested_input_does_not_overflow() {
+    for text in [
+        "a = ".to_string() + &"[".repeat(100_000),
+        "a = ".to_string() + &"{b = ".repeat(50_000),
+    ] {
+        assert!(parse(&text).is_err());
+    }
+}
+
+/// Applies byte-level edits and line-level mutations to `FULL`.
+fn mutate(edits: &[(usize, u8, char)], lines: &[(usize, u8, usize)]) -> String {
+    const VALUES: [&str; 10] = [
+        "0",
+        "-1",
+        "nan",
+        "inf",
+        "1e308",
+        "\"x\"",
+        "[]",
+        "{}",
+        "true",
+        "[[1], [2, 3]]",
+    ];
+    let mut rows: Vec<String> = FULL.lines().map(str::to_string).collect();
+    for &(at, op, pick) in lines {
+        let i = at % rows.len().max(1);
+        match (op % 4, rows.is_empty()) {
+            (_, true) => rows.push(String::new()),
+            (0, _) => drop(rows.remove(i)),
+            (1, _) => rows.insert(i, rows[i].clone()),
+            (2, _) => {
+                let key = rows[i].split('=').next().unwrap_or("").to_string();
+                rows[i] = format!("{key}= {}", VALUES[pick % VALUES.len()]);
+            }
+            _ => {
+                let n = rows.len();
+                rows.swap(i, (i + pick % n) % n);
+            }
+        }
+    }
+    let mut chars: Vec<char> = rows.join("\n").chars().collect();
+    for &(at, op, c) in edits {
+        let i = at % (chars.len() + 1);
+        match op % 3 {
+            0 => chars.insert(i, c),
+            1 if i < chars.len() => {
+                chars.remove(i);
+            }
+            _ if i < chars.len() => chars[i] = c,
+            _ => chars.push(c),
+        }
+    }
+    chars.into_iter().collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(512))]
+
+    #[test]
+    fn arbitrary_strings_never_panic(text in any::<String>()) {
+        let _ = parse(&text);
+    }
+
+    #[test]
+    fn tomlish_strings_never_panic(text in r#"([a-z_\[\]\.=" ,0-9\n{}#-]|inf|nan|shape|fluid|walls){0,200}"#) {
+        let _ = parse(&text);
+    }
+
+    #[test]
+    fn mutated_cases_never_panic(
+        edits in prop::collection::vec((any::<usize>(), any::<u8>(), any::<char>()), 0..6),
+        lines in prop::collection::vec((any::<usize>(), any::<u8>(), any::<usize>()), 0..6),
+    ) {
+        let text = mutate(&edits, &lines);
+        if let Err(e) = parse(&text) {
+            prop_assert!(e.to_string().starts_with(FILE));
+        }
+    }
+}
