@@ -1,39 +1,84 @@
 //! Case analyses: pure functions of the particle state that give series columns and metrics.
 
+use crate::case::{Case, FluidBody, Wall};
 use splat_solver::pipeline::Solver;
 use splat_solver::state::Phase;
 
-/// Hydrostatic column: relative L2 error of pressure against rho0 g (H - z) over fluid
-/// particles below the top two layers, with H = fluid volume / base area of the column's
-/// bounding box and z measured from the floor (the lowest fluid z minus one particle radius).
-pub fn hydrostatic_pressure_error(solver: &Solver, gravity: f64) -> f64 {
-    let p = &solver.particles;
-    let r = solver.params().particle_radius;
-    let fluid: Vec<usize> = (0..p.len())
-        .filter(|&i| p.phase[i] == Phase::Fluid)
-        .collect();
-    if fluid.is_empty() {
-        return 0.0;
-    }
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    let mut volume = 0.0;
-    for &i in &fluid {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p.x[i][k]);
-            hi[k] = hi[k].max(p.x[i][k]);
+/// Geometry of a hydrostatic column: floor height [m] and base area [m^2], from the case's
+/// first box wall (the column fills its base), else from the fluid bodies' bounding box.
+#[derive(Clone, Copy, Debug)]
+pub struct Column {
+    /// z of the floor surface [m].
+    pub floor: f64,
+    /// Base area [m^2].
+    pub area: f64,
+}
+
+impl Column {
+    /// The column of a case.
+    pub fn of(case: &Case) -> Self {
+        for w in &case.walls {
+            if let Wall::Box { min, max, .. } = w {
+                return Column {
+                    floor: min[2],
+                    area: (max[0] - min[0]) * (max[1] - min[1]),
+                };
+            }
         }
-        volume += p.rest_volume[i];
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for b in &case.fluid {
+            let (a, c) = match b {
+                FluidBody::Block { min, max, .. } => (*min, *max),
+                FluidBody::Sphere {
+                    center, diameter, ..
+                } => (
+                    center.map(|v| v - 0.5 * diameter),
+                    center.map(|v| v + 0.5 * diameter),
+                ),
+            };
+            for k in 0..3 {
+                lo[k] = lo[k].min(a[k]);
+                hi[k] = hi[k].max(c[k]);
+            }
+        }
+        Column {
+            floor: lo[2],
+            area: (hi[0] - lo[0]) * (hi[1] - lo[1]),
+        }
     }
-    let floor = lo[2] - r;
-    let area = (hi[0] - lo[0] + 2.0 * r) * (hi[1] - lo[1] + 2.0 * r);
-    let height = volume / area;
+}
+
+/// Hydrostatic column: relative L2 error of the pressure profile against rho0 g depth.
+/// Fluid particles are binned by depth in layers of one lattice spacing (depth measured
+/// from the free surface H = fluid rest volume / base area above the floor); layers within
+/// two particle layers of the surface are left out; each layer's mean pressure is compared
+/// with rho0 g times its mean depth, and the error is sqrt(sum (p - p_exact)^2 / sum p_exact^2)
+/// over layers.
+pub fn hydrostatic_pressure_error(solver: &Solver, column: &Column, gravity: f64) -> f64 {
+    let p = &solver.particles;
+    let s = 2.0 * solver.params().particle_radius;
+    let fluid = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid);
+    let volume: f64 = fluid.clone().map(|i| p.rest_volume[i]).sum();
+    let surface = column.floor + volume / column.area;
+    let layers = ((surface - column.floor) / s).ceil().max(1.0) as usize;
+    // (sum p, sum exact, count) per layer
+    let mut bins = vec![(0.0, 0.0, 0usize); layers];
+    for i in fluid {
+        let depth = surface - p.x[i].z;
+        if depth <= 2.0 * s {
+            continue;
+        }
+        let b = ((depth / s) as usize).min(layers - 1);
+        bins[b].0 += p.pressure[i];
+        bins[b].1 += p.rest_density[i] * gravity * depth;
+        bins[b].2 += 1;
+    }
     let (mut num, mut den) = (0.0, 0.0);
-    for &i in &fluid {
-        let depth = floor + height - p.x[i][2];
-        if depth > 4.0 * r {
-            let exact = p.rest_density[i] * gravity * depth;
-            num += (p.pressure[i] - exact).powi(2);
-            den += exact * exact;
+    for (sp, se, n) in bins {
+        if n > 0 {
+            let (mp, me) = (sp / n as f64, se / n as f64);
+            num += (mp - me).powi(2);
+            den += me * me;
         }
     }
     if den > 0.0 { (num / den).sqrt() } else { 0.0 }

@@ -50,6 +50,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     write_boundary(&solver, &opts.out.join("boundary.vtu"))?;
 
     let g = nalgebra::Vector3::from(case.physics.gravity).norm();
+    let column = analysis::Column::of(case);
     let mut header = vec![
         "t",
         "steps",
@@ -59,6 +60,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         "max_density_error",
         "pressure_iterations",
         "divergence_iterations",
+        "viscosity_iterations",
     ];
     match case.analysis {
         Some(Analysis::Hydrostatic { .. }) => header.extend(["pressure_error", "max_velocity"]),
@@ -91,6 +93,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 compression,
                 last.mean_pressure(),
                 last.mean_divergence(),
+                last.mean_viscosity(),
             ];
             match case.analysis {
                 Some(Analysis::Hydrostatic { settle_time }) => {
@@ -98,12 +101,19 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     if t >= settle_time - eps {
                         settle_max_v = settle_max_v.max(vmax);
                     }
-                    row.extend([analysis::hydrostatic_pressure_error(&solver, g), vmax]);
+                    row.extend([
+                        analysis::hydrostatic_pressure_error(&solver, &column, g),
+                        vmax,
+                    ]);
                 }
                 Some(Analysis::DamBreak {}) => row.push(analysis::front_x(&solver)),
                 None => {}
             }
-            debug_assert_eq!(row.len(), series.header.len());
+            assert_eq!(
+                row.len(),
+                series.header.len(),
+                "series row and header differ"
+            );
             series.row(&row);
             if opts.frames {
                 let name = format!("{frame:05}.vtu");
@@ -150,7 +160,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Hydrostatic { .. }) => {
             metrics.insert(
                 "hydrostatic_pressure_error".into(),
-                analysis::hydrostatic_pressure_error(&solver, g),
+                analysis::hydrostatic_pressure_error(&solver, &column, g),
             );
             metrics.insert("max_velocity".into(), settle_max_v);
         }
@@ -209,6 +219,7 @@ struct StepStats {
     steps: u64,
     pressure: u64,
     divergence: u64,
+    viscosity: u64,
     dt: f64,
     avg_density_error: f64,
 }
@@ -218,6 +229,12 @@ impl StepStats {
         self.steps += 1;
         self.pressure += info.density.iterations as u64;
         self.divergence += info.divergence.iterations as u64;
+        self.viscosity += info
+            .stages
+            .iter()
+            .filter(|(n, _)| *n == "weiler2018")
+            .map(|(_, r)| r.iterations as u64)
+            .sum::<u64>();
         self.dt = info.dt;
         self.avg_density_error = info.density.avg_error;
     }
@@ -226,6 +243,13 @@ impl StepStats {
             0.0
         } else {
             self.pressure as f64 / self.steps as f64
+        }
+    }
+    fn mean_viscosity(&self) -> f64 {
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.viscosity as f64 / self.steps as f64
         }
     }
     fn mean_divergence(&self) -> f64 {

@@ -4,7 +4,9 @@ use crate::case::{BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
 use splat_solver::Vec3;
 use splat_solver::domain::Domain;
 use splat_solver::kernel::KernelKind;
+use splat_solver::linsolve::CgParams;
 use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
+use splat_solver::model::viscosity::weiler2018::Weiler2018;
 use splat_solver::model::xsph_monaghan1989::Xsph;
 use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
 use splat_solver::sampling::{self, HeightField};
@@ -12,7 +14,7 @@ use splat_solver::state::ParticleSet;
 
 /// Estimated heap bytes per fluid particle (state, neighbour lists of ~30 pairs, grid,
 /// scratch); `splat bench` measures the real figure.
-pub const BYTES_PER_FLUID: usize = 700;
+pub const BYTES_PER_FLUID: usize = 1100;
 /// Estimated heap bytes per wall particle (position, volume, wall id, grid entry).
 pub const BYTES_PER_WALL: usize = 90;
 
@@ -128,6 +130,14 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
     let parts = sample(case, level)?;
     let mut solver = Solver::new(params(case, level)?, domain(case), parts.fluid, parts.walls)
         .map_err(|e| crate::RunError::Setup(format!("{}: {e}", case.source.display())))?;
+    let mu: Vec<f64> = case.materials.iter().map(|m| m.viscosity).collect();
+    if mu.iter().any(|&m| m > 0.0) {
+        let cg = CgParams {
+            tolerance: case.solver.viscosity_tolerance,
+            max_iterations: case.solver.viscosity_max_iterations,
+        };
+        solver.add_stage(Box::new(Weiler2018::new(mu, cg)));
+    }
     if case.physics.xsph > 0.0 {
         solver.add_stage(Box::new(Xsph::new(case.physics.xsph)));
     }

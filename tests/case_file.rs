@@ -230,11 +230,7 @@ fn unknown_keys_are_rejected_everywhere() {
         ),
         ("layers = 2", "layers = 2\ntangent = [1, 0, 0]", "tangent"),
         ("settle_time = 0.5", "settle_time = 0.5\nprobe = 1", "probe"),
-        (
-            "density = 1000.0",
-            "density = 1000.0\nviscosity = 1",
-            "viscosity",
-        ),
+        ("density = 1000.0", "density = 1000.0\ncolour = 1", "colour"),
         ("periodic = [", "wrap = 1\nperiodic = [", "wrap"),
         (
             "particle_radius = 0.01",

@@ -227,10 +227,10 @@ fn dam_break_front_advances_below_ritter_bound() {
     assert!(m["max_density_error"].as_f64().unwrap() < 0.05);
 }
 
-/// Issue 2's hydrostatic criteria. Known to fail at present: the column's simple-cubic
-/// lattice rearranges under gravity and keeps moving (see README, "Known limitations").
+/// Issue 2's hydrostatic criteria. Known to fail at present (README, Known limitations):
+/// the settled pressure profile is 4 % high and the residual speed 0.018 m/s.
 #[test]
-#[ignore = "open: hydrostatic column does not settle (README, Known limitations)"]
+#[ignore = "open: pressure 4 % above rho g h, 0.018 m/s residual speed (README, Known limitations)"]
 fn hydrostatic_column_matches_rho_g_h() {
     let out = scratch("hydro");
     let o = splat()

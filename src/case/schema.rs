@@ -228,6 +228,13 @@ pub struct SolverSpec {
     /// Default `"lattice"`.
     #[serde(default)]
     pub boundary_volume: BoundaryVolume,
+    /// Relative residual at which the implicit viscosity CG stops, dimensionless. Default
+    /// 1e-5; in (0, 0.1].
+    #[serde(default = "default_viscosity_tolerance")]
+    pub viscosity_tolerance: f64,
+    /// Iteration cap of the implicit viscosity CG. Default 100; >= 1.
+    #[serde(default = "default_max_iterations")]
+    pub viscosity_max_iterations: u32,
 }
 
 impl Default for SolverSpec {
@@ -245,6 +252,8 @@ impl Default for SolverSpec {
             divergence_solver: true,
             reorder_interval: default_reorder_interval(),
             boundary_volume: BoundaryVolume::Lattice,
+            viscosity_tolerance: default_viscosity_tolerance(),
+            viscosity_max_iterations: default_max_iterations(),
         }
     }
 }
@@ -270,6 +279,10 @@ pub struct Material {
     pub name: String,
     /// Rest density in kg/m^3. Required; finite, > 0.
     pub density: f64,
+    /// Dynamic viscosity in Pa s (Weiler et al. 2018 implicit solve). Default 0 (inviscid);
+    /// finite, >= 0.
+    #[serde(default)]
+    pub viscosity: f64,
 }
 
 /// A body of fluid present at t = 0 (`[[fluid]]`, tagged by `shape`).
@@ -405,6 +418,9 @@ fn default_min_density_iterations() -> u32 {
 }
 fn default_true() -> bool {
     true
+}
+fn default_viscosity_tolerance() -> f64 {
+    1e-5
 }
 fn default_reorder_interval() -> u32 {
     16

@@ -181,6 +181,20 @@ fn solver(case: &Case) -> V {
             ),
         )?;
     }
+    integer_at_least(
+        "solver.viscosity_max_iterations",
+        s.viscosity_max_iterations,
+        1,
+    )?;
+    if !(s.viscosity_tolerance > 0.0 && s.viscosity_tolerance <= 0.1) {
+        bad(
+            "solver.viscosity_tolerance",
+            format!(
+                "expected a number in (0, 0.1], got {}",
+                s.viscosity_tolerance
+            ),
+        )?;
+    }
     integer_at_least("solver.reorder_interval", s.reorder_interval, 1)
 }
 
@@ -200,6 +214,12 @@ fn materials(case: &Case) -> V {
             )?;
         }
         positive(&format!("materials[{i}].density"), m.density)?;
+        if !(m.viscosity.is_finite() && m.viscosity >= 0.0) {
+            bad(
+                format!("materials[{i}].viscosity"),
+                format!("expected a number >= 0, got {}", m.viscosity),
+            )?;
+        }
     }
     Ok(())
 }

@@ -7,6 +7,7 @@
 pub mod boundary;
 pub mod domain;
 pub mod kernel;
+pub mod linsolve;
 pub mod model;
 pub mod neighbour;
 pub mod par;

@@ -2,4 +2,5 @@
 
 pub mod boundary;
 pub mod pressure;
+pub mod viscosity;
 pub mod xsph_monaghan1989;

@@ -8,9 +8,13 @@
 //! Densities are normalised, rho^_i = rho_i / rho0_i = sum_j V_j W_ij + sum_k V_k W_ik
 //! (V_j rest volumes, V_k Akinci boundary volumes). The stiffness kappa_i [m^2/s^2] equals
 //! rho0 p_i / rho_i^2, so the pressure acceleration is
-//! a_i = -sum_j V_j (kappa_i + kappa_j) grad W_ij - sum_k V_k kappa_i grad W_ik (Eq. 10 of
-//! Akinci 2012 for the wall term). (Mirroring the pressure onto walls, 2 kappa_i, was tried
-//! and left a standing column less stable in our tests.) Both solvers are Jacobi iterations with the DFSPH
+//! a_i = -sum_j V_j (kappa_i + kappa_j) grad W_ij - sum_k V_k 2 kappa_i grad W_ik: walls (and
+//! rigid particles) mirror the pressure of the fluid particle, p_k = p_i (Band et al. 2018,
+//! "Pressure boundaries for implicit incompressible SPH", ACM TOG 37(2) 14), so a uniform
+//! pressure is balanced exactly at a lattice wall. Akinci 2012's Eq. 10 keeps a single
+//! kappa_i and relies on its larger wall volumes instead; with lattice volumes that single
+//! term let a viscous column sink into the floor and never settle (0.06 m/s vs 0.015 m/s
+//! peak speed in our hydrostatic case). Both solvers are Jacobi iterations with the DFSPH
 //! factor alpha_i (Eq. 8 of the 2017 paper) acting on the compressive part of the error only
 //! (the free-surface clamp: pressure never pulls), warm started from half of the previous
 //! step's stiffness.
@@ -102,7 +106,7 @@ impl View<'_> {
         d
     }
 
-    /// Velocity change -dt [sum_j V_j (dk_i + dk_j) grad W_ij + sum_k V_k dk_i grad W_ik].
+    /// Velocity change -dt [sum_j V_j (dk_i + dk_j) grad W_ij + sum_k V_k 2 dk_i grad W_ik].
     #[inline(always)]
     fn pressure_kick(&self, i: usize, dk: &[f64], dt: f64) -> Vec3 {
         let (js, gs) = self.nb.fluid.of(i);
@@ -110,7 +114,7 @@ impl View<'_> {
         let mut a = Vec3::zeros();
         for (&j, &gf) in js.iter().zip(gs) {
             let j = j as usize;
-            // Rigid neighbours act like walls (one kappa_i term).
+            // Rigid neighbours mirror the pressure like walls.
             let kj = if self.phase[j] == Phase::Fluid {
                 dk[j]
             } else {
@@ -122,7 +126,7 @@ impl View<'_> {
             let (ks, gs) = self.nb.boundary.of(i);
             for (&k, &gf) in ks.iter().zip(gs) {
                 let k = k as usize;
-                a += self.grad(i, &self.bx[k], gf) * (self.bvol[k] * ki);
+                a += self.grad(i, &self.bx[k], gf) * (self.bvol[k] * 2.0 * ki);
             }
         }
         -dt * a
@@ -147,9 +151,9 @@ pub fn compute_density(view: &View, rest_density: &[f64], density: &mut [f64]) {
 }
 
 /// DFSPH factor alpha_i [m^2]: the inverse of the diagonal of the pressure system,
-/// 1 / (|G_f + G_b|^2 + sum_j |V_j grad W_ij|^2) with G_f = sum_j V_j grad W_ij over moving
-/// neighbours and G_b over walls and rigid neighbours (Eq. 8 of Bender & Koschier 2017 in
-/// volume form). Zero for isolated particles.
+/// 1 / ((G_f + 2 G_b) . (G_f + G_b) + sum_j |V_j grad W_ij|^2) with G_f = sum_j V_j grad W_ij
+/// over moving neighbours and G_b over walls and rigid neighbours (Eq. 8 of Bender & Koschier
+/// 2017 in volume form, with the mirrored wall pressure). Zero for isolated particles.
 pub fn compute_factor(view: &View, alpha: &mut [f64]) {
     let h = view.kernel.support_radius();
     let eps = 1e-9 / (h * h);
@@ -177,7 +181,7 @@ pub fn compute_factor(view: &View, alpha: &mut [f64]) {
             let k = k as usize;
             g_b += view.grad(i, &view.bx[k], gf) * view.bvol[k];
         }
-        let denom = (g_f + g_b).norm_squared() + s;
+        let denom = (g_f + 2.0 * g_b).dot(&(g_f + g_b)) + s;
         if denom > eps {
             *a = 1.0 / denom;
         }

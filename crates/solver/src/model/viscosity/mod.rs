@@ -1,0 +1,3 @@
+//! Viscosity models.
+
+pub mod weiler2018;

@@ -1,0 +1,154 @@
+//! Implicit viscosity.
+//!
+//! M. Weiler, D. Koschier, M. Brand, J. Bender, "A physically consistent implicit viscosity
+//! solver for SPH fluids", Computer Graphics Forum 37(2) (Eurographics 2018) 145-155,
+//! doi:10.1111/cgf.13349.
+//!
+//! The viscous acceleration (Eq. 11 of the paper, d = 10 in 3D)
+//! a_i = (d / rho_i) sum_j mu_ij (m_j / rho_j) ((v_i - v_j) . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij
+//! is integrated implicitly: (M - dt K) v = M v*, with K the symmetric negative semidefinite
+//! pair operator m_i a_i = sum_j K_ij (v_i - v_j),
+//! K_ij = d mu_ij V_i V_j gradfactor_ij x_ij x_ij^T / (|x_ij|^2 + 0.01 h^2), V = m / rho,
+//! mu_ij the mean of the two dynamic viscosities. The system is SPD and solved with
+//! block-Jacobi preconditioned CG (Sect. 4 of the paper); pairs act along x_ij, so linear and
+//! angular momentum are conserved. Walls take no part (free slip).
+
+use crate::Vec3;
+use crate::linsolve::{self, CgInfo, CgParams, CgScratch};
+use crate::par;
+use crate::stage::{Slot, Stage, StageContext, StageReport};
+use crate::state::Phase;
+use nalgebra::Matrix3;
+
+/// Dimension factor d of the Laplacian (3D).
+const D: f64 = 10.0;
+
+/// Implicit viscosity with one dynamic viscosity per material.
+#[derive(Debug)]
+pub struct Weiler2018 {
+    /// Dynamic viscosity per material index [Pa s].
+    pub viscosity: Vec<f64>,
+    /// CG tolerance and cap.
+    pub cg: CgParams,
+    mu: Vec<f64>,
+    inv_diag: Vec<Matrix3<f64>>,
+    rhs: Vec<Vec3>,
+    x: Vec<Vec3>,
+    scratch: CgScratch,
+    /// Last solve.
+    pub last: CgInfo,
+}
+
+impl Weiler2018 {
+    /// Viscosity `viscosity[material]` [Pa s], CG settings `cg`.
+    pub fn new(viscosity: Vec<f64>, cg: CgParams) -> Self {
+        Self {
+            viscosity,
+            cg,
+            mu: Vec::new(),
+            inv_diag: Vec::new(),
+            rhs: Vec::new(),
+            x: Vec::new(),
+            scratch: CgScratch::default(),
+            last: CgInfo::default(),
+        }
+    }
+}
+
+impl Stage for Weiler2018 {
+    fn name(&self) -> &'static str {
+        "weiler2018"
+    }
+
+    fn slot(&self) -> Slot {
+        Slot::Velocity
+    }
+
+    fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
+        let p = &*ctx.particles;
+        let n = p.len();
+        let (k, dom, dt) = (ctx.kernel, ctx.domain, ctx.dt);
+        let eps = 0.01 * k.support_radius().powi(2);
+        let visc = &self.viscosity;
+        self.mu.resize(n, 0.0);
+        par::for_each(&mut self.mu, |i, m| {
+            *m = if p.phase[i] == Phase::Fluid {
+                visc.get(p.material[i] as usize).copied().unwrap_or(0.0)
+            } else {
+                0.0
+            };
+        });
+        let mu = &self.mu;
+        // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
+        let coeff = |i: usize, j: usize, gf: f64, r2: f64| -> f64 {
+            let vi = p.mass[i] / p.density[i];
+            let vj = p.mass[j] / p.density[j];
+            D * 0.5 * (mu[i] + mu[j]) * vi * vj * gf / (r2 + eps)
+        };
+        let nb = ctx.neighbours;
+        let moving = |j: usize| p.phase[j] == Phase::Fluid;
+        // y = (M - dt K) x, with (K x)_i = sum_j K_ij (x_i - x_j).
+        let apply = |x: &[Vec3], y: &mut [Vec3]| {
+            par::for_each(y, |i, yi| {
+                *yi = x[i] * p.mass[i];
+                if !moving(i) {
+                    return;
+                }
+                let (js, gs) = nb.fluid.of(i);
+                let mut kx = Vec3::zeros();
+                for (&j, &gf) in js.iter().zip(gs) {
+                    let j = j as usize;
+                    if !moving(j) {
+                        continue;
+                    }
+                    let d = dom.delta(&p.x[i], &p.x[j]);
+                    let r2 = d.norm_squared();
+                    kx += d * (coeff(i, j, gf, r2) * d.dot(&(x[i] - x[j])));
+                }
+                *yi -= kx * dt;
+            });
+        };
+        self.inv_diag.resize(n, Matrix3::identity());
+        par::for_each(&mut self.inv_diag, |i, inv| {
+            let mut m = Matrix3::identity() * p.mass[i];
+            if moving(i) {
+                let (js, gs) = nb.fluid.of(i);
+                for (&j, &gf) in js.iter().zip(gs) {
+                    let j = j as usize;
+                    if moving(j) {
+                        let d = dom.delta(&p.x[i], &p.x[j]);
+                        m -= d * d.transpose() * (coeff(i, j, gf, d.norm_squared()) * dt);
+                    }
+                }
+            }
+            *inv = m
+                .try_inverse()
+                .unwrap_or_else(|| Matrix3::identity() / p.mass[i]);
+        });
+        self.rhs.resize(n, Vec3::zeros());
+        par::for_each(&mut self.rhs, |i, b| *b = p.v[i] * p.mass[i]);
+        self.x.clear();
+        self.x.extend_from_slice(&p.v);
+        let info = linsolve::solve(
+            apply,
+            &self.inv_diag,
+            &self.rhs,
+            &mut self.x,
+            &self.cg,
+            &mut self.scratch,
+        );
+        self.last = info;
+        let x = &self.x;
+        let parts = &mut *ctx.particles;
+        let (v, phase) = (&mut parts.v, &parts.phase);
+        par::for_each(v, |i, vi| {
+            if phase[i] == Phase::Fluid {
+                *vi = x[i];
+            }
+        });
+        Ok(StageReport {
+            iterations: info.iterations,
+            residual: info.residual,
+        })
+    }
+}

@@ -1,0 +1,184 @@
+//! Weiler 2018 implicit viscosity: a periodic shear wave decays at the analytic rate
+//! exp(-nu k^2 t), and a random velocity field keeps its linear and angular momentum.
+
+mod common;
+use splat_solver::Vec3;
+use splat_solver::domain::Domain;
+use splat_solver::linsolve::CgParams;
+use splat_solver::model::viscosity::weiler2018::Weiler2018;
+use splat_solver::pipeline::{Solver, WallParticles};
+use splat_solver::sampling;
+use splat_solver::state::ParticleSet;
+
+fn shear_wave_rate(r: f64) -> (f64, f64) {
+    let s = 2.0 * r;
+    let l = 0.2;
+    let k = 2.0 * std::f64::consts::PI / l;
+    let (rho, nu) = (1000.0, 1e-3);
+    let mut p = ParticleSet::default();
+    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
+        p.push_fluid(
+            x,
+            Vec3::new(0.01 * (k * x.z).sin(), 0.0, 0.0),
+            s * s * s,
+            rho,
+            0,
+        );
+    }
+    let domain = Domain {
+        min: Vec3::zeros(),
+        max: Vec3::repeat(l),
+        periodic: [true; 3],
+    };
+    let mut solver = Solver::new(
+        common::params(r, Vec3::zeros()),
+        domain,
+        p,
+        WallParticles::default(),
+    )
+    .unwrap();
+    solver.add_stage(Box::new(Weiler2018::new(
+        vec![nu * rho],
+        CgParams {
+            tolerance: 1e-8,
+            max_iterations: 200,
+        },
+    )));
+    let amplitude = |s: &Solver| {
+        let p = &s.particles;
+        2.0 * (0..p.len())
+            .map(|i| p.v[i].x * (k * p.x[i].z).sin())
+            .sum::<f64>()
+            / p.len() as f64
+    };
+    let a0 = amplitude(&solver);
+    while solver.time() < 0.1 - 1e-12 {
+        solver.step_capped(0.1 - solver.time()).unwrap();
+    }
+    let rate = -(amplitude(&solver) / a0).ln() / solver.time();
+    (rate, nu * k * k)
+}
+
+/// Ratio of the lattice sum sum_j V_j gf x^2 z^2 / (r^2 + 0.01 h^2) to its continuum
+/// integral, for the cubic spline with support h = 2s: the factor by which the SPH Laplacian
+/// of Weiler et al. (d = 10) under-estimates nu k^2 on a lattice at splat's h = 4r.
+fn lattice_laplacian_ratio() -> f64 {
+    let (s, h) = (1.0f64, 2.0f64);
+    let kernel =
+        splat_solver::kernel::Kernel::new(splat_solver::kernel::KernelKind::CubicSpline, h);
+    let mut sum = 0.0;
+    for i in -3i32..=3 {
+        for j in -3i32..=3 {
+            for k in -3i32..=3 {
+                let d = Vec3::new(i as f64, j as f64, k as f64) * s;
+                let r2 = d.norm_squared();
+                if r2 > 0.0 {
+                    sum +=
+                        kernel.grad_factor(r2.sqrt()) * d.x * d.x * d.z * d.z / (r2 + 0.01 * h * h);
+                }
+            }
+        }
+    }
+    // Continuum: the angular mean of x^2 z^2 / r^4 is 1/15, and d = 10 makes
+    // (d / 2) int gf x^2 z^2 / r^2 dV = -1 exactly, so the integral is -1/5.
+    sum / (-0.2)
+}
+
+#[test]
+fn shear_wave_decays_at_the_rate_of_the_discrete_laplacian() {
+    let ratio = lattice_laplacian_ratio();
+    assert!((ratio - 0.698).abs() < 0.01, "{ratio}");
+    let (rate, exact) = shear_wave_rate(0.005);
+    eprintln!(
+        "decay rate {rate:.4} 1/s, nu k^2 = {exact:.4} 1/s, lattice prediction {:.4}",
+        ratio * exact
+    );
+    // Against the lattice prediction (a factor-of-two bug would miss it by 50 %).
+    assert!(
+        (rate / (ratio * exact) - 1.0).abs() < 0.02,
+        "rate {rate} vs {}",
+        ratio * exact
+    );
+}
+
+#[test]
+fn random_field_keeps_linear_and_angular_momentum() {
+    let r = 0.005;
+    let s = 2.0 * r;
+    let mut p = ParticleSet::default();
+    let mut seed = 3u64;
+    for x in sampling::sphere(Vec3::repeat(0.1), 0.12, s) {
+        let v = Vec3::new(
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+        );
+        p.push_fluid(x, v, s * s * s, 1000.0, 0);
+    }
+    let domain = Domain {
+        min: Vec3::zeros(),
+        max: Vec3::repeat(0.2),
+        periodic: [false; 3],
+    };
+    let mut params = common::params(r, Vec3::zeros());
+    params.dt_fixed = Some(1e-4);
+    let mut solver = Solver::new(params, domain, p, WallParticles::default()).unwrap();
+    let mut stage = Weiler2018::new(
+        vec![50.0],
+        CgParams {
+            tolerance: 1e-12,
+            max_iterations: 500,
+        },
+    );
+    let before = moments(&solver.particles);
+    let mut accel = vec![Vec3::zeros(); solver.particles.len()];
+    let (boundary, nb, kernel, domain) = (
+        &solver.boundary,
+        solver.neighbours(),
+        *solver.kernel(),
+        *solver.domain(),
+    );
+    let mut particles = solver.particles.clone();
+    let mut ctx = splat_solver::stage::StageContext {
+        particles: &mut particles,
+        accel: &mut accel,
+        boundary,
+        neighbours: nb,
+        kernel: &kernel,
+        domain: &domain,
+        dt: 1e-3,
+        time: 0.0,
+    };
+    use splat_solver::stage::Stage;
+    let rep = stage.apply(&mut ctx).unwrap();
+    assert!(rep.iterations > 0 && rep.residual < 1e-11);
+    let after = moments(&particles);
+    let ke = |p: &ParticleSet| p.kinetic_energy();
+    assert!(
+        ke(&particles) < 0.9 * ke(&solver.particles),
+        "viscosity must dissipate"
+    );
+    for k in 0..3 {
+        assert!(
+            (after.0[k] - before.0[k]).abs() <= 1e-10 * before.2,
+            "linear {k}: {before:?} {after:?}"
+        );
+        assert!(
+            (after.1[k] - before.1[k]).abs() <= 1e-10 * before.3,
+            "angular {k}: {before:?} {after:?}"
+        );
+    }
+    solver.step().unwrap();
+}
+
+/// (linear momentum, angular momentum about the origin, sum m|v|, sum m|x||v|).
+fn moments(p: &ParticleSet) -> (Vec3, Vec3, f64, f64) {
+    let mut out = (Vec3::zeros(), Vec3::zeros(), 0.0, 0.0);
+    for i in 0..p.len() {
+        out.0 += p.v[i] * p.mass[i];
+        out.1 += p.x[i].cross(&p.v[i]) * p.mass[i];
+        out.2 += p.v[i].norm() * p.mass[i];
+        out.3 += p.x[i].norm() * p.v[i].norm() * p.mass[i];
+    }
+    out
+}
