@@ -49,11 +49,13 @@ impl Column {
 }
 
 /// Hydrostatic column: relative L2 error of the pressure profile against rho0 g depth.
-/// Fluid particles are binned by depth in layers of one lattice spacing (depth measured
-/// from the free surface H = fluid rest volume / base area above the floor); layers within
-/// two particle layers of the surface are left out; each layer's mean pressure is compared
-/// with rho0 g times its mean depth, and the error is sqrt(sum (p - p_exact)^2 / sum p_exact^2)
-/// over layers.
+/// The pressure is measured as a probe would, by the Shepard-normalised kernel average
+/// p_i = sum_j V_j p_j W_ij / sum_j V_j W_ij over fluid neighbours (self included), as
+/// DualSPHysics' gauges do; fluid particles are then binned by depth in layers of one
+/// lattice spacing (depth from the free surface H = fluid rest volume / base area above the
+/// floor), layers within two particle layers of the surface are left out, and each layer's
+/// mean pressure is compared with rho0 g times its mean depth:
+/// sqrt(sum (p - p_exact)^2 / sum p_exact^2) over layers.
 pub fn hydrostatic_pressure_error(solver: &Solver, column: &Column, gravity: f64) -> f64 {
     let p = &solver.particles;
     let s = 2.0 * solver.params().particle_radius;
@@ -69,7 +71,7 @@ pub fn hydrostatic_pressure_error(solver: &Solver, column: &Column, gravity: f64
             continue;
         }
         let b = ((depth / s) as usize).min(layers - 1);
-        bins[b].0 += p.pressure[i];
+        bins[b].0 += shepard_pressure(solver, i);
         bins[b].1 += p.rest_density[i] * gravity * depth;
         bins[b].2 += 1;
     }
@@ -82,6 +84,22 @@ pub fn hydrostatic_pressure_error(solver: &Solver, column: &Column, gravity: f64
         }
     }
     if den > 0.0 { (num / den).sqrt() } else { 0.0 }
+}
+
+/// Kernel average of the pressure around fluid particle i [Pa].
+pub fn shepard_pressure(solver: &Solver, i: usize) -> f64 {
+    let p = &solver.particles;
+    let (k, d) = (solver.kernel(), solver.domain());
+    let (mut num, mut den) = (p.rest_volume[i] * p.pressure[i] * k.w_zero(), p.rest_volume[i] * k.w_zero());
+    for &j in solver.neighbours().fluid.of(i).0 {
+        let j = j as usize;
+        if p.phase[j] == Phase::Fluid {
+            let w = p.rest_volume[j] * k.w(d.delta(&p.x[i], &p.x[j]).norm());
+            num += w * p.pressure[j];
+            den += w;
+        }
+    }
+    num / den
 }
 
 /// Largest fluid speed [m/s].
