@@ -90,7 +90,10 @@ pub fn hydrostatic_pressure_error(solver: &Solver, column: &Column, gravity: f64
 pub fn shepard_pressure(solver: &Solver, i: usize) -> f64 {
     let p = &solver.particles;
     let (k, d) = (solver.kernel(), solver.domain());
-    let (mut num, mut den) = (p.rest_volume[i] * p.pressure[i] * k.w_zero(), p.rest_volume[i] * k.w_zero());
+    let (mut num, mut den) = (
+        p.rest_volume[i] * p.pressure[i] * k.w_zero(),
+        p.rest_volume[i] * k.w_zero(),
+    );
     for &j in solver.neighbours().fluid.of(i).0 {
         let j = j as usize;
         if p.phase[j] == Phase::Fluid {

@@ -311,5 +311,5 @@ fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunError> {
             data: FieldData::U32(&wall),
         },
     ];
-    write_vtu(path, &b.x, &fields).map_err(|e| RunError::io(path, e))
+    write_vtu(path, b.x(), &fields).map_err(|e| RunError::io(path, e))
 }

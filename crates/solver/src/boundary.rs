@@ -6,11 +6,11 @@ use crate::kernel::Kernel;
 use crate::model::boundary::akinci2012;
 use crate::neighbour::{CellGrid, GridSpec};
 
-/// Static wall particles: positions, Akinci volumes, and which wall each belongs to.
+/// Static wall particles: positions, volumes, and which wall each belongs to. Particles are
+/// stored in the Z-order of their grid cells, so the grid's sorted positions are the
+/// positions themselves and are kept once.
 #[derive(Default, Debug, Clone)]
 pub struct BoundarySet {
-    /// Position [m].
-    pub x: Vec<Vec3>,
     /// Volume [m^3]: the sampling cell's volume for lattice walls, or Akinci et al. 2012's
     /// 1 / sum_k W_ik over boundary neighbours.
     pub volume: Vec<f64>,
@@ -32,6 +32,13 @@ impl BoundarySet {
     ) -> Self {
         let mut grid = CellGrid::default();
         grid.build(spec, &x);
+        // Store the particles in grid order so that index k is sorted position k.
+        let order: Vec<usize> = grid.z_order().map(|i| i as usize).collect();
+        let x: Vec<Vec3> = order.iter().map(|&i| x[i]).collect();
+        let wall: Vec<u16> = order.iter().map(|&i| wall[i]).collect();
+        let volume: Vec<Option<f64>> = order.iter().map(|&i| volume[i]).collect();
+        grid.build(spec, &x);
+        debug_assert!(grid.z_order().enumerate().all(|(k, i)| k == i as usize));
         let akinci = if volume.iter().any(Option::is_none) {
             akinci2012::volumes(&x, &grid, spec, domain, kernel)
         } else {
@@ -42,22 +49,22 @@ impl BoundarySet {
             .enumerate()
             .map(|(i, v)| v.unwrap_or_else(|| akinci[i]))
             .collect();
-        Self {
-            x,
-            volume,
-            wall,
-            grid,
-        }
+        Self { volume, wall, grid }
+    }
+
+    /// Positions [m], in the grid's sorted order (held once, by the grid).
+    pub fn x(&self) -> &[Vec3] {
+        self.grid.sorted_positions()
     }
 
     /// Number of boundary particles.
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.volume.len()
     }
 
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.volume.is_empty()
     }
 
     /// The static grid.
@@ -67,9 +74,6 @@ impl BoundarySet {
 
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
-        self.x.capacity() * 24
-            + self.volume.capacity() * 8
-            + self.wall.capacity() * 2
-            + self.grid.heap_bytes()
+        self.volume.capacity() * 8 + self.wall.capacity() * 2 + self.grid.heap_bytes()
     }
 }

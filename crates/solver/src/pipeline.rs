@@ -28,7 +28,7 @@ macro_rules! view {
             rest_volume: &$s.particles.rest_volume,
             phase: &$s.particles.phase,
             nb: &$s.neighbours,
-            bx: &$s.boundary.x,
+            bx: $s.boundary.x(),
             bvol: &$s.boundary.volume,
             domain: &$s.domain,
             kernel: &$s.kernel,
@@ -250,7 +250,8 @@ impl Solver {
             &self.kernel,
             &p.x,
             &p.phase,
-            &self.boundary.x,
+            &p.rest_volume,
+            &self.boundary.volume,
             self.boundary.grid(),
         );
         let t1 = Instant::now();

@@ -236,7 +236,16 @@ fn search(
     let mut bgrid = CellGrid::default();
     bgrid.build(&spec, bx);
     let mut nb = Neighbours::default();
-    nb.search(&spec, domain, kernel, x, phase, bx, &bgrid);
+    nb.search(
+        &spec,
+        domain,
+        kernel,
+        x,
+        phase,
+        &vec![1.0; x.len()],
+        &vec![1.0; bx.len()],
+        &bgrid,
+    );
     nb
 }
 
@@ -272,6 +281,21 @@ fn check_against_brute_force(
             );
             continue;
         }
+        // The kernel sum (weights 1 here) covers exactly the listed pairs.
+        let ks: f64 = fi
+            .iter()
+            .map(|&j| kernel.w(domain.delta(&x[i], &x[j as usize]).norm()))
+            .sum::<f64>()
+            + bi.iter()
+                .map(|&k| kernel.w(domain.delta(&x[i], &bx[k as usize]).norm()))
+                .sum::<f64>();
+        prop_assert!(
+            (nb.kernel_sum[i] - ks).abs() <= 1e-12 * ks.abs().max(kernel.w_zero() * 1e-300),
+            "kernel sum of {}: {} vs {}",
+            i,
+            nb.kernel_sum[i],
+            ks
+        );
         for (name, idx, gf, other, skip) in [
             ("fluid", fi, fg, x, Some(i)),
             ("boundary", bi, bg, bx, None),
@@ -479,9 +503,9 @@ proptest! {
         bgrid.build(&spec, &y);
         let mut reused = Neighbours::default();
         pool(2).install(|| {
-            reused.search(&spec, &domain, &kernel, &y, &vec![Phase::Fluid; other_n], &y, &bgrid);
+            reused.search(&spec, &domain, &kernel, &y, &vec![Phase::Fluid; other_n], &vec![1.0; other_n], &vec![1.0; other_n], &bgrid);
             bgrid.build(&spec, &bx);
-            reused.search(&spec, &domain, &kernel, &x, &phase, &bx, &bgrid);
+            reused.search(&spec, &domain, &kernel, &x, &phase, &vec![1.0; x.len()], &vec![1.0; bx.len()], &bgrid);
         });
         assert_identical(&one, &reused, n)?;
         check_against_brute_force(&one, &domain, &kernel, &x, &phase, &bx, Exactness::ButEdgePairs)?;

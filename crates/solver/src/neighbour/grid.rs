@@ -106,6 +106,8 @@ impl GridSpec {
 pub struct CellGrid {
     /// (cell key, point index), sorted.
     sorted: Vec<(u64, u32)>,
+    /// Positions in sorted order (contiguous per cell, for cache-friendly scans).
+    sorted_x: Vec<Vec3>,
     /// Key of each occupied cell, ascending.
     cell_key: Vec<u64>,
     /// Cell coordinates of each occupied cell.
@@ -143,6 +145,12 @@ impl CellGrid {
             self.point_cell[i as usize] = (self.cell_key.len() - 1) as u32;
         }
         self.cell_start.push(n as u32);
+        self.sorted_x.resize(n, Vec3::zeros());
+        let sorted = &self.sorted;
+        self.sorted_x
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(s, xs)| *xs = x[sorted[s].1 as usize]);
 
         let cap = (2 * self.cell_key.len()).next_power_of_two().max(16);
         self.table.clear();
@@ -199,6 +207,19 @@ impl CellGrid {
         &self.sorted[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
     }
 
+    /// (positions, (key, index) entries) of cell `c`, both in sorted order.
+    #[inline]
+    pub fn cell_points(&self, c: u32) -> (&[Vec3], &[(u64, u32)]) {
+        let c = c as usize;
+        let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+        (&self.sorted_x[a..b], &self.sorted[a..b])
+    }
+
+    /// Positions in sorted order.
+    pub fn sorted_positions(&self) -> &[Vec3] {
+        &self.sorted_x
+    }
+
     /// Point indices in Z-order of their cells (a permutation of 0..n).
     pub fn z_order(&self) -> impl Iterator<Item = u32> + '_ {
         self.sorted.iter().map(|&(_, i)| i)
@@ -231,6 +252,7 @@ impl CellGrid {
     /// Bytes held by the grid's buffers.
     pub fn heap_bytes(&self) -> usize {
         self.sorted.capacity() * 16
+            + self.sorted_x.capacity() * 24
             + self.cell_key.capacity() * 8
             + self.cell_coord.capacity() * 24
             + self.cell_start.capacity() * 4

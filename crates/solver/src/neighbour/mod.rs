@@ -26,6 +26,9 @@ pub struct Neighbours {
     pub fluid: NeighbourLists,
     /// Dynamic-boundary pairs.
     pub boundary: NeighbourLists,
+    /// Per dynamic particle: sum_j w_j W_ij over both lists (self excluded), with the
+    /// weights passed to [`Neighbours::search`] (the density sum, computed during the search).
+    pub kernel_sum: Vec<f64>,
     grid: CellGrid,
     boundary_cells: Vec<[u32; 27]>,
     fluid_cells: Vec<[u32; 27]>,
@@ -37,8 +40,8 @@ impl Neighbours {
         &self.grid
     }
 
-    /// Rebuilds all lists for positions `x` (phases `phase`) against the static
-    /// `boundary_grid` over `bx`.
+    /// Rebuilds all lists for positions `x` (phases `phase`, kernel-sum weights `w`) against
+    /// the static `boundary_grid` over `bx` (weights `bw`).
     #[allow(clippy::too_many_arguments)]
     pub fn search(
         &mut self,
@@ -47,7 +50,8 @@ impl Neighbours {
         kernel: &Kernel,
         x: &[Vec3],
         phase: &[Phase],
-        bx: &[Vec3],
+        w: &[f64],
+        bw: &[f64],
         boundary_grid: &CellGrid,
     ) {
         self.grid.build(spec, x);
@@ -59,48 +63,67 @@ impl Neighbours {
         for lists in [&mut self.fluid, &mut self.boundary] {
             lists.chunks.resize_with(chunks, Default::default);
         }
+        self.kernel_sum.clear();
+        self.kernel_sum.resize(x.len(), 0.0);
         let grid = &self.grid;
+        let periodic = domain.any_periodic();
         let fill = |lists: &mut NeighbourLists,
+                    sums: &mut [f64],
                     cells: &[[u32; 27]],
                     other: &CellGrid,
-                    ox: &[Vec3],
+                    wt: &[f64],
                     skip_self: bool| {
             lists
                 .chunks
                 .par_iter_mut()
+                .zip(sums.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(c, out)| {
+                .for_each(|(c, (out, sum))| {
                     out.clear();
                     for i in c * CHUNK..((c + 1) * CHUNK).min(x.len()) {
                         if phase[i] == Phase::Fluid {
                             let xi = x[i];
+                            let mut s = 0.0;
                             for &nc in &cells[grid.cell_of(i) as usize] {
                                 if nc == u32::MAX {
                                     continue;
                                 }
-                                for &(_, j) in other.points_in(nc) {
-                                    if skip_self && j as usize == i {
-                                        continue;
-                                    }
-                                    let d = domain.delta(&xi, &ox[j as usize]);
+                                let (xs, ids) = other.cell_points(nc);
+                                for (xj, &(_, j)) in xs.iter().zip(ids) {
+                                    let d = if periodic {
+                                        domain.delta(&xi, xj)
+                                    } else {
+                                        xi - xj
+                                    };
                                     let r2 = d.norm_squared();
-                                    if r2 < h2 {
+                                    if r2 < h2 && !(skip_self && j as usize == i) {
+                                        let r = r2.sqrt();
                                         out.index.push(j);
-                                        out.grad_factor.push(kernel.grad_factor(r2.sqrt()));
+                                        out.grad_factor.push(kernel.grad_factor(r));
+                                        s += wt[j as usize] * kernel.w(r);
                                     }
                                 }
                             }
+                            sum[i - c * CHUNK] += s;
                         }
                         out.finish_particle();
                     }
                 });
         };
-        fill(&mut self.fluid, &self.fluid_cells, grid, x, true);
+        fill(
+            &mut self.fluid,
+            &mut self.kernel_sum,
+            &self.fluid_cells,
+            grid,
+            w,
+            true,
+        );
         fill(
             &mut self.boundary,
+            &mut self.kernel_sum,
             &self.boundary_cells,
             boundary_grid,
-            bx,
+            bw,
             false,
         );
     }

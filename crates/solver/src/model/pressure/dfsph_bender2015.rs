@@ -133,20 +133,13 @@ impl View<'_> {
     }
 }
 
-/// Density rho_i [kg/m^3] of every particle.
+/// Density rho_i [kg/m^3] of every particle, rho0_i (V_i W(0) + sum_j V_j W_ij +
+/// sum_k V_k W_ik), from the kernel sums of the neighbour search.
 pub fn compute_density(view: &View, rest_density: &[f64], density: &mut [f64]) {
-    let k = view.kernel;
+    let w0 = view.kernel.w_zero();
+    let sums = &view.nb.kernel_sum;
     par::for_each(density, |i, d| {
-        let mut s = view.rest_volume[i] * k.w_zero();
-        for &j in view.nb.fluid.of(i).0 {
-            let j = j as usize;
-            s += view.rest_volume[j] * k.w(view.domain.delta(&view.x[i], &view.x[j]).norm());
-        }
-        for &b in view.nb.boundary.of(i).0 {
-            let b = b as usize;
-            s += view.bvol[b] * k.w(view.domain.delta(&view.x[i], &view.bx[b]).norm());
-        }
-        *d = rest_density[i] * s;
+        *d = rest_density[i] * (view.rest_volume[i] * w0 + sums[i])
     });
 }
 
