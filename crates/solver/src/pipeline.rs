@@ -146,6 +146,7 @@ pub struct Solver {
     scratch: dfsph::Scratch,
     accel: Vec<Vec3>,
     permute_scratch: PermuteScratch,
+    perm: Vec<u32>,
     time: f64,
     steps: u64,
     last_dt: Option<f64>,
@@ -177,6 +178,7 @@ impl Solver {
             scratch: dfsph::Scratch::default(),
             accel: Vec::new(),
             permute_scratch: PermuteScratch::default(),
+            perm: Vec::new(),
             time: 0.0,
             steps: 0,
             last_dt: None,
@@ -232,12 +234,20 @@ impl Solver {
             + (self.scratch.alpha.capacity() * 2 + self.accel.capacity() * 3) * 8
     }
 
-    /// Reorders particles along the Z-order curve of their cells.
+    /// Reorders particles along the Z-order curve of their cells, using the order of the
+    /// last neighbour search (a step old, so nearly sorted, and no second grid is needed).
     fn reorder(&mut self) {
-        let mut grid = crate::neighbour::CellGrid::default();
-        grid.build(&self.spec, &self.particles.x);
-        let perm: Vec<u32> = grid.z_order().collect();
-        self.particles.permute(&perm, &mut self.permute_scratch);
+        if self.neighbours.grid().cells() == 0 {
+            let mut grid = crate::neighbour::CellGrid::default();
+            grid.build(&self.spec, &self.particles.x);
+            self.perm.clear();
+            self.perm.extend(grid.z_order());
+        } else {
+            self.perm.clear();
+            self.perm.extend(self.neighbours.grid().z_order());
+        }
+        self.particles
+            .permute(&self.perm, &mut self.permute_scratch);
     }
 
     /// Neighbour search, densities and DFSPH factors for the current positions.

@@ -207,12 +207,27 @@ impl CellGrid {
         &self.sorted[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
     }
 
-    /// (positions, (key, index) entries) of cell `c`, both in sorted order.
+    /// (positions, first sorted position, (key, index) entries) of cell `c`, in sorted
+    /// order. After [`CellGrid::release_index`] the entries are empty and the point index of
+    /// sorted position s is s.
     #[inline]
-    pub fn cell_points(&self, c: u32) -> (&[Vec3], &[(u64, u32)]) {
+    pub fn cell_points(&self, c: u32) -> (&[Vec3], u32, &[(u64, u32)]) {
         let c = c as usize;
         let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-        (&self.sorted_x[a..b], &self.sorted[a..b])
+        let ids = if self.sorted.is_empty() {
+            &[][..]
+        } else {
+            &self.sorted[a..b]
+        };
+        (&self.sorted_x[a..b], a as u32, ids)
+    }
+
+    /// For a static grid whose points are stored in sorted order (point index = sorted
+    /// position), frees the (key, index) entries and the point-to-cell map.
+    pub fn release_index(&mut self) {
+        debug_assert!(self.z_order().enumerate().all(|(k, i)| k == i as usize));
+        self.sorted = Vec::new();
+        self.point_cell = Vec::new();
     }
 
     /// Positions in sorted order.
@@ -225,28 +240,37 @@ impl CellGrid {
         self.sorted.iter().map(|&(_, i)| i)
     }
 
+    /// Occupied cells of `self` around the cell at `coord` (u32::MAX where none).
+    #[inline]
+    pub fn neighbour_row(&self, spec: &GridSpec, coord: [i64; 3]) -> [u32; 27] {
+        let mut row = [u32::MAX; 27];
+        if self.cell_key.is_empty() {
+            return row;
+        }
+        for (r, k) in row.iter_mut().zip(spec.neighbour_keys(coord)) {
+            *r = self.find(k).unwrap_or(u32::MAX);
+        }
+        // Beyond the key range cells clamp onto each other: drop repeated cells.
+        if coord
+            .iter()
+            .any(|&v| v + OFFSET <= 0 || v + OFFSET >= MAX_COORD)
+        {
+            for a in 1..27 {
+                if row[..a].contains(&row[a]) {
+                    row[a] = u32::MAX;
+                }
+            }
+        }
+        row
+    }
+
     /// Occupied cells of `self` around each occupied cell of `of` (u32::MAX where none),
     /// written into `out` (one row per cell of `of`).
     pub fn neighbour_cells_of(&self, spec: &GridSpec, of: &CellGrid, out: &mut Vec<[u32; 27]>) {
         out.resize(of.cells(), [u32::MAX; 27]);
-        out.par_iter_mut().enumerate().for_each(|(c, row)| {
-            let keys = spec.neighbour_keys(of.cell_coord[c]);
-            for (r, k) in row.iter_mut().zip(keys) {
-                *r = self.find(k).unwrap_or(u32::MAX);
-            }
-            // Beyond the key range cells clamp onto each other: drop repeated cells.
-            let c0 = of.cell_coord[c];
-            if c0
-                .iter()
-                .any(|&v| v + OFFSET <= 0 || v + OFFSET >= MAX_COORD)
-            {
-                for a in 1..27 {
-                    if row[..a].contains(&row[a]) {
-                        row[a] = u32::MAX;
-                    }
-                }
-            }
-        });
+        out.par_iter_mut()
+            .enumerate()
+            .for_each(|(c, row)| *row = self.neighbour_row(spec, of.cell_coord[c]));
     }
 
     /// Bytes held by the grid's buffers.

@@ -30,8 +30,6 @@ pub struct Neighbours {
     /// weights passed to [`Neighbours::search`] (the density sum, computed during the search).
     pub kernel_sum: Vec<f64>,
     grid: CellGrid,
-    boundary_cells: Vec<[u32; 27]>,
-    fluid_cells: Vec<[u32; 27]>,
 }
 
 impl Neighbours {
@@ -55,9 +53,6 @@ impl Neighbours {
         boundary_grid: &CellGrid,
     ) {
         self.grid.build(spec, x);
-        self.grid
-            .neighbour_cells_of(spec, &self.grid, &mut self.fluid_cells);
-        boundary_grid.neighbour_cells_of(spec, &self.grid, &mut self.boundary_cells);
         let h2 = kernel.support_radius() * kernel.support_radius();
         let chunks = x.len().div_ceil(CHUNK);
         for lists in [&mut self.fluid, &mut self.boundary] {
@@ -69,7 +64,6 @@ impl Neighbours {
         let periodic = domain.any_periodic();
         let fill = |lists: &mut NeighbourLists,
                     sums: &mut [f64],
-                    cells: &[[u32; 27]],
                     other: &CellGrid,
                     wt: &[f64],
                     skip_self: bool| {
@@ -79,28 +73,53 @@ impl Neighbours {
                 .zip(sums.par_chunks_mut(CHUNK))
                 .enumerate()
                 .for_each(|(c, (out, sum))| {
+                    // Reserve last step's size plus 10 % so that the lists do not double.
+                    let (len, cap) = (out.index.len(), out.index.capacity());
                     out.clear();
+                    if cap < len + len / 10 {
+                        out.index.reserve_exact(len + len / 10);
+                        out.grad_factor.reserve_exact(len + len / 10);
+                    }
+                    // Consecutive particles mostly share a cell (Z-order): look its
+                    // neighbour cells up once per run.
+                    let (mut cell, mut row) = (u32::MAX, [u32::MAX; 27]);
                     for i in c * CHUNK..((c + 1) * CHUNK).min(x.len()) {
                         if phase[i] == Phase::Fluid {
                             let xi = x[i];
                             let mut s = 0.0;
-                            for &nc in &cells[grid.cell_of(i) as usize] {
+                            if grid.cell_of(i) != cell {
+                                cell = grid.cell_of(i);
+                                row = other.neighbour_row(spec, grid.cell_coord(cell));
+                            }
+                            for &nc in &row {
                                 if nc == u32::MAX {
                                     continue;
                                 }
-                                let (xs, ids) = other.cell_points(nc);
-                                for (xj, &(_, j)) in xs.iter().zip(ids) {
-                                    let d = if periodic {
-                                        domain.delta(&xi, xj)
-                                    } else {
-                                        xi - xj
-                                    };
-                                    let r2 = d.norm_squared();
-                                    if r2 < h2 && !(skip_self && j as usize == i) {
-                                        let r = r2.sqrt();
-                                        out.index.push(j);
-                                        out.grad_factor.push(kernel.grad_factor(r));
-                                        s += wt[j as usize] * kernel.w(r);
+                                let (xs, start, ids) = other.cell_points(nc);
+                                macro_rules! visit {
+                                    ($j:expr, $xj:expr) => {{
+                                        let j: u32 = $j;
+                                        let d = if periodic {
+                                            domain.delta(&xi, $xj)
+                                        } else {
+                                            xi - $xj
+                                        };
+                                        let r2 = d.norm_squared();
+                                        if r2 < h2 && !(skip_self && j as usize == i) {
+                                            let r = r2.sqrt();
+                                            out.index.push(j);
+                                            out.grad_factor.push(kernel.grad_factor(r));
+                                            s += wt[j as usize] * kernel.w(r);
+                                        }
+                                    }};
+                                }
+                                if ids.is_empty() {
+                                    for (k, xj) in xs.iter().enumerate() {
+                                        visit!(start + k as u32, xj);
+                                    }
+                                } else {
+                                    for (xj, &(_, j)) in xs.iter().zip(ids) {
+                                        visit!(j, xj);
                                     }
                                 }
                             }
@@ -110,18 +129,10 @@ impl Neighbours {
                     }
                 });
         };
-        fill(
-            &mut self.fluid,
-            &mut self.kernel_sum,
-            &self.fluid_cells,
-            grid,
-            w,
-            true,
-        );
+        fill(&mut self.fluid, &mut self.kernel_sum, grid, w, true);
         fill(
             &mut self.boundary,
             &mut self.kernel_sum,
-            &self.boundary_cells,
             boundary_grid,
             bw,
             false,
@@ -133,7 +144,7 @@ impl Neighbours {
         self.fluid.heap_bytes()
             + self.boundary.heap_bytes()
             + self.grid.heap_bytes()
-            + (self.boundary_cells.capacity() + self.fluid_cells.capacity()) * 108
+            + self.kernel_sum.capacity() * 8
     }
 }
 
