@@ -75,6 +75,9 @@ pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::S
     let t0 = Instant::now();
     let mut solver = scene(opts)?;
     let setup = t0.elapsed().as_secs_f64();
+    let setup_peak = peak_rss_bytes();
+    // Reset the high-water mark (Linux) so that the run's own peak is measured too.
+    let reset = std::fs::write("/proc/self/clear_refs", "5").is_ok();
     solver.times = Default::default();
     let (mut pit, mut dit) = (0u64, 0u64);
     let t = Instant::now();
@@ -108,9 +111,14 @@ pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::S
         "divergence_iterations_mean".into(),
         dit as f64 / opts.steps as f64,
     );
-    if let Some(peak) = peak_rss_bytes() {
+    if let (Some(run_peak), Some(setup_peak)) = (peak_rss_bytes(), setup_peak) {
+        let peak = if reset { run_peak.max(setup_peak) } else { run_peak };
         out.insert("peak_rss_bytes".into(), peak as f64);
         out.insert("peak_bytes_per_particle".into(), peak as f64 / n as f64);
+        out.insert("setup_peak_bytes_per_particle".into(), setup_peak as f64 / n as f64);
+        if reset {
+            out.insert("run_peak_bytes_per_particle".into(), run_peak as f64 / n as f64);
+        }
     }
     out.insert(
         "heap_bytes_per_particle".into(),

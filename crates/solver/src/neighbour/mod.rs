@@ -85,6 +85,13 @@ impl Neighbours {
                     let (mut cell, mut row) = (u32::MAX, [u32::MAX; 27]);
                     for i in c * CHUNK..((c + 1) * CHUNK).min(x.len()) {
                         if phase[i] == Phase::Fluid {
+                            // Grow by an eighth rather than doubling when the lists outgrow
+                            // their reserve (compression at impact).
+                            if out.index.capacity() - out.index.len() < 128 {
+                                let extra = (out.index.capacity() / 8).max(256);
+                                out.index.reserve_exact(extra);
+                                out.grad_factor.reserve_exact(extra);
+                            }
                             let xi = x[i];
                             let mut s = 0.0;
                             if grid.cell_of(i) != cell {
