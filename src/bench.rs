@@ -112,12 +112,22 @@ pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::S
         dit as f64 / opts.steps as f64,
     );
     if let (Some(run_peak), Some(setup_peak)) = (peak_rss_bytes(), setup_peak) {
-        let peak = if reset { run_peak.max(setup_peak) } else { run_peak };
+        let peak = if reset {
+            run_peak.max(setup_peak)
+        } else {
+            run_peak
+        };
         out.insert("peak_rss_bytes".into(), peak as f64);
         out.insert("peak_bytes_per_particle".into(), peak as f64 / n as f64);
-        out.insert("setup_peak_bytes_per_particle".into(), setup_peak as f64 / n as f64);
+        out.insert(
+            "setup_peak_bytes_per_particle".into(),
+            setup_peak as f64 / n as f64,
+        );
         if reset {
-            out.insert("run_peak_bytes_per_particle".into(), run_peak as f64 / n as f64);
+            out.insert(
+                "run_peak_bytes_per_particle".into(),
+                run_peak as f64 / n as f64,
+            );
         }
     }
     out.insert(

@@ -228,9 +228,9 @@ fn dam_break_front_advances_below_ritter_bound() {
 }
 
 /// Issue 2's hydrostatic criteria. Known to fail at present (README, Known limitations):
-/// the settled pressure profile is 4 % high and the residual speed 0.018 m/s.
+/// the settled pressure profile is 4.7 % high and the residual speed 0.020 m/s.
 #[test]
-#[ignore = "open: pressure 4 % above rho g h, 0.018 m/s residual speed (README, Known limitations)"]
+#[ignore = "open: pressure 4.7 % above rho g h, 0.020 m/s residual speed (README, Known limitations)"]
 fn hydrostatic_column_matches_rho_g_h() {
     let out = scratch("hydro");
     let o = splat()
