@@ -72,7 +72,8 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         header,
     };
     let mut pvd = Vec::new();
-    let mut m = Accum::default();
+    let mut run_stats = StepStats::default();
+    let mut max_density_error: f64 = 0.0;
     let mut last = StepStats::default();
     let mut settle_max_v: f64 = 0.0;
 
@@ -83,7 +84,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         let t = solver.time();
         if t >= next_out - eps {
             let compression = analysis::max_compression(&solver);
-            m.max_density_error = m.max_density_error.max(compression);
+            max_density_error = max_density_error.max(compression);
             let mut row = vec![
                 t,
                 solver.steps() as f64,
@@ -135,7 +136,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             .step_capped(cap)
             .map_err(|e| RunError::Solver(e.to_string()))?;
         last.add(&info);
-        m.add(&info);
+        run_stats.add(&info);
     }
 
     let mut metrics = BTreeMap::new();
@@ -145,17 +146,14 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     metrics.insert("boundary_particles".into(), solver.boundary.len() as f64);
     metrics.insert("steps".into(), solver.steps() as f64);
     metrics.insert("sim_time".into(), solver.time());
-    metrics.insert("max_density_error".into(), m.max_density_error);
-    metrics.insert(
-        "pressure_iterations_mean".into(),
-        m.pressure as f64 / m.steps.max(1) as f64,
-    );
+    metrics.insert("max_density_error".into(), max_density_error);
+    metrics.insert("pressure_iterations_mean".into(), run_stats.mean_pressure());
     metrics.insert(
         "divergence_iterations_mean".into(),
-        m.divergence as f64 / m.steps.max(1) as f64,
+        run_stats.mean_divergence(),
     );
-    metrics.insert("unconverged_steps".into(), m.unconverged as f64);
-    metrics.insert("dt_clamped_steps".into(), m.clamped as f64);
+    metrics.insert("unconverged_steps".into(), run_stats.unconverged as f64);
+    metrics.insert("dt_clamped_steps".into(), run_stats.clamped as f64);
     match case.analysis {
         Some(Analysis::Hydrostatic { .. }) => {
             metrics.insert(
@@ -193,33 +191,15 @@ pub fn is_timing_key(key: &str) -> bool {
     key == "wall_seconds" || key == "threads" || key.starts_with("time_")
 }
 
-#[derive(Default)]
-struct Accum {
-    steps: u64,
-    pressure: u64,
-    divergence: u64,
-    unconverged: u64,
-    clamped: u64,
-    max_density_error: f64,
-}
-
-impl Accum {
-    fn add(&mut self, info: &splat_solver::pipeline::StepInfo) {
-        self.steps += 1;
-        self.pressure += info.density.iterations as u64;
-        self.divergence += info.divergence.iterations as u64;
-        self.unconverged += u64::from(!info.density.converged);
-        self.clamped += u64::from(info.dt_clamped);
-    }
-}
-
-/// Statistics since the last output row.
+/// Solver statistics over a span of steps (since the last output row, or the whole run).
 #[derive(Default)]
 struct StepStats {
     steps: u64,
     pressure: u64,
     divergence: u64,
     viscosity: u64,
+    unconverged: u64,
+    clamped: u64,
     dt: f64,
     avg_density_error: f64,
 }
@@ -229,6 +209,8 @@ impl StepStats {
         self.steps += 1;
         self.pressure += info.density.iterations as u64;
         self.divergence += info.divergence.iterations as u64;
+        self.unconverged += u64::from(!info.density.converged);
+        self.clamped += u64::from(info.dt_clamped);
         self.viscosity += info
             .stages
             .iter()

@@ -352,7 +352,6 @@ impl Solver {
             self.times.divergence_solve += t.elapsed().as_secs_f64();
         }
 
-        let t = Instant::now();
         self.accel.clear();
         self.accel.resize(n, self.params.gravity);
         self.run_stages(Slot::Force, dt, &mut info)?;
@@ -369,7 +368,6 @@ impl Solver {
         }
         self.times.other += t_pred.elapsed().as_secs_f64();
         self.run_stages(Slot::Velocity, dt, &mut info)?;
-        let _ = t;
 
         let t = Instant::now();
         {

@@ -4,8 +4,6 @@
 
 mod common;
 use splat_solver::Vec3;
-use splat_solver::domain::Domain;
-use splat_solver::pipeline::{Solver, WallParticles};
 use splat_solver::sampling;
 use splat_solver::state::ParticleSet;
 
@@ -35,18 +33,7 @@ fn periodic_block_conserves_momentum() {
         p.push_fluid(x, v + Vec3::new(0.01, 0.0, 0.0), s * s * s, 1000.0, 0);
     }
     let (m0, scale) = momentum(&p);
-    let domain = Domain {
-        min: Vec3::zeros(),
-        max: Vec3::repeat(l),
-        periodic: [true; 3],
-    };
-    let mut solver = Solver::new(
-        common::params(r, Vec3::zeros()),
-        domain,
-        p,
-        WallParticles::default(),
-    )
-    .unwrap();
+    let mut solver = common::periodic_solver(r, l, p);
     let mut first = None;
     for _ in 0..50 {
         let info = solver.step().unwrap();

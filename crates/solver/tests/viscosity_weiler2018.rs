@@ -25,18 +25,7 @@ fn shear_wave_rate(r: f64) -> (f64, f64) {
             0,
         );
     }
-    let domain = Domain {
-        min: Vec3::zeros(),
-        max: Vec3::repeat(l),
-        periodic: [true; 3],
-    };
-    let mut solver = Solver::new(
-        common::params(r, Vec3::zeros()),
-        domain,
-        p,
-        WallParticles::default(),
-    )
-    .unwrap();
+    let mut solver = common::periodic_solver(r, l, p);
     solver.add_stage(Box::new(Weiler2018::new(
         vec![nu * rho],
         CgParams {

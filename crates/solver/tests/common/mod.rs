@@ -2,9 +2,11 @@
 #![allow(dead_code)]
 
 use splat_solver::Vec3;
+use splat_solver::domain::Domain;
 use splat_solver::kernel::KernelKind;
 use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
-use splat_solver::pipeline::SolverParams;
+use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
+use splat_solver::state::ParticleSet;
 
 /// Default parameters for water tests at particle radius r.
 pub fn params(r: f64, gravity: Vec3) -> SolverParams {
@@ -29,4 +31,20 @@ pub fn lcg(seed: &mut u64) -> f64 {
         .wrapping_mul(6364136223846793005)
         .wrapping_add(1442695040888963407);
     ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+}
+
+/// A solver over `p` in a fully periodic cube of edge l [m], no walls, no gravity.
+pub fn periodic_solver(r: f64, l: f64, p: ParticleSet) -> Solver {
+    let domain = Domain {
+        min: Vec3::zeros(),
+        max: Vec3::repeat(l),
+        periodic: [true; 3],
+    };
+    Solver::new(
+        params(r, Vec3::zeros()),
+        domain,
+        p,
+        WallParticles::default(),
+    )
+    .unwrap()
 }
