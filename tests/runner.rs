@@ -242,11 +242,9 @@ fn hydrostatic_pressure_matches_rho_g_h() {
 }
 
 /// Issue 2: the peak speed over every settled step stays below 1 % of sqrt(g H) =
-/// 0.014 m/s. Known to fail (README, Known limitations): single wall particles rattle for a
-/// step at up to 0.017 m/s; warm-starting every particle fixes it (0.0087 m/s) but makes the
-/// dam break blow up.
+/// 0.014 m/s. Measured: 0.0087 m/s; 0.017 m/s with SPlisHSPlasH's compressed-only warm
+/// start (single wall particles rattle for a step; see `WARM_START_DEFICIT`).
 #[test]
-#[ignore = "open: 0.017 m/s single-step wall rattling against 0.014 m/s (README, Known limitations)"]
 fn hydrostatic_column_comes_to_rest() {
     let m = run_hydrostatic_smoke("hydro_v");
     let v = m["max_velocity"].as_f64().unwrap();
@@ -355,11 +353,11 @@ fn cube_relaxes_to_a_sphere() {
 }
 
 /// Issue 3: a stretched droplet oscillates with Rayleigh's mode-2 period within 10 %.
-/// Known to fail (README, Known limitations): 0.0484 s against 0.0703 s (31 %) with the
-/// compressed-only DFSPH warm start; 0.0667 s (5.1 %) with a warm start of every particle,
-/// which breaks the dam break.
+/// Ignored although it now passes at 0.0673 s (4.3 %): CSF noise carries 30 times the
+/// oscillation's kinetic energy, and the period moves from 0.038 s to 0.069 s with the
+/// DFSPH warm-start band alone, so a pass here proves nothing yet (README, Known limitations).
 #[test]
-#[ignore = "open: period error 0.31 against 0.10 (README, Known limitations)"]
+#[ignore = "open: CSF noise dominates the mode-2 signal (README, Known limitations)"]
 fn droplet_oscillates_with_the_rayleigh_period() {
     let (_, m) = run_smoke("cases/verification/oscillating_droplet.toml", "osc");
     let e = m["oscillation_period_error"].as_f64().unwrap();

@@ -17,7 +17,7 @@
 //! peak speed in our hydrostatic case). Both solvers are Jacobi iterations with the DFSPH
 //! factor alpha_i (Eq. 8 of the 2017 paper) acting on the compressive part of the error only
 //! (the free-surface clamp: pressure never pulls), warm started from half of the previous
-//! step's stiffness where compressing.
+//! step's stiffness where compressed or nearly at rest density.
 
 use crate::Vec3;
 use crate::domain::Domain;
@@ -56,6 +56,14 @@ impl Default for DfsphParams {
         }
     }
 }
+
+/// The warm start keeps half of last step's stiffness where the predicted error exceeds
+/// -WARM_START_DEFICIT. SPlisHSPlasH keeps it only where compressing (error > 0): then a wall
+/// particle that is under-dense by a hair for one step loses its mirrored wall pressure and
+/// rattles (hydrostatic column peak speed 0.017 m/s; 0.0087 m/s with this constant).
+/// Warm-starting every particle, free-surface ones with deficient support included, makes
+/// the dam break blow up once its wave hits the far wall (66,116 steps instead of 529).
+pub const WARM_START_DEFICIT: f64 = 0.01;
 
 /// Outcome of one solve.
 #[derive(Clone, Copy, Debug, Default)]
@@ -327,15 +335,13 @@ fn solve(
         }
     };
     let inv_dt2 = 1.0 / (dt * dt);
-    // Warm start (Sect. 4.3 of the 2017 paper, as in SPlisHSPlasH): half of last step's
-    // stiffness, only where the particle is being compressed. Warm-starting every particle
-    // ends the single-step rattling of wall particles in the hydrostatic column (peak speed
-    // 0.017 -> 0.009 m/s) but makes the dam break blow up once its wave hits the far wall.
+    // Warm start (Sect. 4.3 of the 2017 paper): half of last step's stiffness where the
+    // particle is compressed or within WARM_START_DEFICIT of rest (see the constant).
     {
         let vv = &*v;
         par::for_each(dk, |i, d| {
             *d = match error(i, vv) {
-                Some(e) if e > 0.0 => 0.5 * kappa[i].max(0.0),
+                Some(e) if e > -WARM_START_DEFICIT => 0.5 * kappa[i].max(0.0),
                 _ => 0.0,
             };
         });
