@@ -63,7 +63,21 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         "viscosity_iterations",
         "viscosity_residual",
     ];
+    let heat = case.materials.iter().any(|m| m.has_thermal());
+    if heat {
+        header.extend([
+            "heat_substeps",
+            "wall_heat",
+            "total_enthalpy",
+            "temperature_min",
+            "temperature_max",
+        ]);
+    }
+    let enthalpy_0 = solver.particles.total_enthalpy();
+    let mut wall_heat = 0.0;
+    let conduction = analysis::Conduction1d::of(case);
     match case.analysis {
+        Some(Analysis::Conduction1d { .. }) => header.push("conduction_error"),
         Some(Analysis::Hydrostatic { .. }) => header.extend(["pressure_error", "max_velocity"]),
         Some(Analysis::DamBreak {}) => header.push("front_x"),
         Some(Analysis::Poiseuille { .. }) => header.push("poiseuille_error"),
@@ -111,7 +125,20 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 last.mean_viscosity(),
                 last.viscosity_residual,
             ];
+            if heat {
+                let temp = &solver.particles.temperature;
+                row.extend([
+                    last.mean_heat_substeps(),
+                    wall_heat,
+                    solver.particles.total_enthalpy(),
+                    temp.iter().copied().fold(f64::INFINITY, f64::min),
+                    temp.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                ]);
+            }
             match case.analysis {
+                Some(Analysis::Conduction1d { .. }) => {
+                    row.push(conduction.as_ref().map_or(f64::NAN, |c| c.error(&solver)))
+                }
                 Some(Analysis::Hydrostatic { .. }) => row.extend([
                     analysis::hydrostatic_pressure_error(&solver, &column, g),
                     analysis::max_speed(&solver),
@@ -142,7 +169,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             series.row(&row);
             if opts.frames {
                 let name = format!("{frame:05}.vtu");
-                write_frame(&solver, &frames_dir.join(&name))?;
+                write_frame(&solver, &frames_dir.join(&name), heat)?;
                 pvd.push(PvdEntry {
                     time: t,
                     file: format!("frames/{name}"),
@@ -161,6 +188,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             .map_err(|e| RunError::Solver(e.to_string()))?;
         last.add(&info);
         run_stats.add(&info);
+        wall_heat += info.stages.iter().map(|(_, r)| r.wall_heat).sum::<f64>();
         if let Some(Analysis::OscillatingDroplet {}) = case.analysis {
             turning.add(solver.time(), analysis::deformation(&solver));
         }
@@ -188,7 +216,29 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     );
     metrics.insert("unconverged_steps".into(), run_stats.unconverged as f64);
     metrics.insert("dt_clamped_steps".into(), run_stats.clamped as f64);
+    if heat {
+        metrics.insert("heat_substeps_mean".into(), run_stats.mean_heat_substeps());
+        metrics.insert("wall_heat".into(), wall_heat);
+        // Energy account: enthalpy now plus heat given to held walls against the start.
+        let balance = solver.particles.total_enthalpy() + wall_heat - enthalpy_0;
+        metrics.insert(
+            "enthalpy_balance_error".into(),
+            (balance / enthalpy_0).abs(),
+        );
+    }
     match case.analysis {
+        Some(Analysis::Conduction1d { .. }) => {
+            // The case studies its own convergence: the same case at 2 and 4 times r.
+            let c = conduction.as_ref().expect("validated: two held walls");
+            let fine = c.error(&solver);
+            let e2 = c.error(&rerun_at(case, opts.level, 2.0)?);
+            let e4 = c.error(&rerun_at(case, opts.level, 4.0)?);
+            metrics.insert("conduction_error".into(), fine);
+            metrics.insert("conduction_error_2r".into(), e2);
+            metrics.insert("conduction_error_4r".into(), e4);
+            metrics.insert("conduction_order".into(), (e2 / fine).log2());
+            metrics.insert("conduction_order_coarse".into(), (e4 / e2).log2());
+        }
         Some(Analysis::Hydrostatic { .. }) => {
             metrics.insert("hydrostatic_pressure_error".into(), settled.error());
             metrics.insert("max_velocity".into(), settle_max_v);
@@ -229,15 +279,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Poiseuille { channel }) => {
             // The case studies its own convergence: the same case at twice the radius.
             let fine = analysis::poiseuille_error(&solver, channel, g_x, &nu);
-            let r = case.particle_radius(opts.level)?;
-            let mut coarse_case = case.clone();
-            coarse_case.levels.set_radius(opts.level, 2.0 * r);
-            let mut coarse = crate::scene::build(&coarse_case, opts.level)?;
-            while coarse.time() < case.end_time - eps {
-                coarse
-                    .step_capped(case.end_time - coarse.time())
-                    .map_err(|e| RunError::Solver(format!("coarse resolution: {e}")))?;
-            }
+            let coarse = rerun_at(case, opts.level, 2.0)?;
             let coarse_err = analysis::poiseuille_error(&coarse, channel, g_x, &nu);
             metrics.insert("poiseuille_error".into(), fine);
             metrics.insert("poiseuille_error_coarse".into(), coarse_err);
@@ -264,6 +306,21 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     Ok(RunSummary { metrics })
 }
 
+/// The case run to its end time (no outputs) at `factor` times the level's particle radius.
+fn rerun_at(case: &Case, level: Level, factor: f64) -> Result<Solver, RunError> {
+    let r = case.particle_radius(level)?;
+    let mut coarse_case = case.clone();
+    coarse_case.levels.set_radius(level, factor * r);
+    let mut coarse = crate::scene::build(&coarse_case, level)?;
+    let eps = 1e-9 * case.end_time;
+    while coarse.time() < case.end_time - eps {
+        coarse
+            .step_capped(case.end_time - coarse.time())
+            .map_err(|e| RunError::Solver(format!("at {factor} x the particle radius: {e}")))?;
+    }
+    Ok(coarse)
+}
+
 /// Kinematic viscosity mu / rho [m^2/s] per material index.
 fn kinematic_viscosities(case: &Case) -> Vec<f64> {
     case.materials
@@ -288,6 +345,7 @@ struct StepStats {
     viscosity_residual: f64,
     unconverged: u64,
     clamped: u64,
+    heat_substeps: u64,
     dt: f64,
     avg_density_error: f64,
 }
@@ -299,6 +357,9 @@ impl StepStats {
         self.divergence += info.divergence.iterations as u64;
         self.unconverged += u64::from(!info.density.converged);
         self.clamped += u64::from(info.dt_clamped);
+        for (_, r) in info.stages.iter().filter(|(n, _)| *n == "brookshaw1985") {
+            self.heat_substeps += r.iterations as u64;
+        }
         for (_, r) in info.stages.iter().filter(|(n, _)| *n == "weiler2018") {
             self.viscosity += r.iterations as u64;
             self.viscosity_residual = self.viscosity_residual.max(r.residual);
@@ -311,6 +372,13 @@ impl StepStats {
             0.0
         } else {
             self.pressure as f64 / self.steps as f64
+        }
+    }
+    fn mean_heat_substeps(&self) -> f64 {
+        if self.steps == 0 {
+            0.0
+        } else {
+            self.heat_substeps as f64 / self.steps as f64
         }
     }
     fn mean_viscosity(&self) -> f64 {
@@ -329,11 +397,11 @@ impl StepStats {
     }
 }
 
-fn write_frame(solver: &Solver, path: &Path) -> Result<(), RunError> {
+fn write_frame(solver: &Solver, path: &Path, heat: bool) -> Result<(), RunError> {
     let p = &solver.particles;
     let phase: Vec<u8> = p.phase.iter().map(|&ph| ph as u8).collect();
     let material: Vec<u32> = p.material.iter().map(|&m| m as u32).collect();
-    let fields = [
+    let mut fields = vec![
         Field {
             name: "velocity",
             data: FieldData::Vec3(&p.v),
@@ -363,6 +431,16 @@ fn write_frame(solver: &Solver, path: &Path) -> Result<(), RunError> {
             data: FieldData::U32(&p.id),
         },
     ];
+    if heat {
+        fields.push(Field {
+            name: "temperature",
+            data: FieldData::F64(&p.temperature),
+        });
+        fields.push(Field {
+            name: "enthalpy",
+            data: FieldData::F64(&p.enthalpy),
+        });
+    }
     write_vtu(path, &p.x, &fields).map_err(|e| RunError::io(path, e))
 }
 

@@ -1,11 +1,13 @@
 //! Builds a solver from a case at a level: fluid lattices, wall samplings, parameters.
 
 use crate::case::{BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
+use crate::material::heat_material;
 use splat_solver::Vec3;
 use splat_solver::domain::Domain;
 use splat_solver::kernel::KernelKind;
 use splat_solver::linsolve::CgParams;
 use splat_solver::model::boundary::adami2012::Adami2012;
+use splat_solver::model::heat::brookshaw1985::{Brookshaw1985, WallPoint};
 use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
 use splat_solver::model::surface_tension::akinci2013::Akinci2013;
 use splat_solver::model::surface_tension::brackbill1992::Brackbill1992;
@@ -64,6 +66,7 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
         };
         for x in xs {
             fluid.push_fluid(x, v, vol, rho, m as u16);
+            *fluid.temperature.last_mut().expect("just pushed") = body.temperature();
         }
     }
     let akinci = case.solver.boundary_volume == BoundaryVolume::Akinci2012;
@@ -167,7 +170,72 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
     if case.physics.xsph > 0.0 {
         solver.add_stage(Box::new(Xsph::new(case.physics.xsph)));
     }
+    if let Some(mut heat) = heat_stage(case) {
+        heat.init_enthalpy(&mut solver.particles);
+        if case.walls.iter().any(|w| w.temperature().is_some()) {
+            let b = &solver.boundary;
+            heat.wall_geometry = (0..b.len())
+                .map(|k| wall_point(&case.walls[b.wall[k] as usize], b.x()[k]))
+                .collect();
+        }
+        solver.add_stage(Box::new(heat));
+    }
     Ok(solver)
+}
+
+/// Where wall particle `x` sits behind the surface of `wall`: the surface normal (into the
+/// fluid) and the depth.
+fn wall_point(wall: &Wall, x: Vec3) -> WallPoint {
+    match wall {
+        Wall::Plane { point, normal, .. } => {
+            let n = v3(*normal);
+            WallPoint {
+                normal: n,
+                depth: n.dot(&(v3(*point) - x)),
+            }
+        }
+        Wall::Box { min, max, .. } => {
+            // Distance to the box's inside, along the way back in.
+            let inside = Vec3::new(
+                x.x.clamp(min[0], max[0]),
+                x.y.clamp(min[1], max[1]),
+                x.z.clamp(min[2], max[2]),
+            );
+            let o = inside - x;
+            let depth = o.norm();
+            WallPoint {
+                normal: if depth > 0.0 { o / depth } else { Vec3::z() },
+                depth,
+            }
+        }
+        Wall::HeightField {
+            origin,
+            spacing,
+            heights,
+            ..
+        } => {
+            let f = HeightField {
+                origin: *origin,
+                spacing: *spacing,
+                heights: heights.clone(),
+            };
+            let (ex, ey) = (0.5 * spacing[0], 0.5 * spacing[1]);
+            let hx = (f.height(x.x + ex, x.y) - f.height(x.x - ex, x.y)) / (2.0 * ex);
+            let hy = (f.height(x.x, x.y + ey) - f.height(x.x, x.y - ey)) / (2.0 * ey);
+            let n = Vec3::new(-hx, -hy, 1.0).normalize();
+            WallPoint {
+                normal: n,
+                depth: (f.height(x.x, x.y) - x.z) * n.z,
+            }
+        }
+    }
+}
+
+/// The conduction stage, if the case's materials have thermal properties.
+pub fn heat_stage(case: &Case) -> Option<Brookshaw1985> {
+    let materials: Option<Vec<_>> = case.materials.iter().map(heat_material).collect();
+    let walls = case.walls.iter().map(|w| w.temperature()).collect();
+    Some(Brookshaw1985::new(materials?, walls))
 }
 
 /// Counts and estimates that `splat check` prints.

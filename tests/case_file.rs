@@ -661,3 +661,142 @@ proptest! {
         }
     }
 }
+
+/// Issue 4: thermal keys (inline constants, body and wall temperatures) parse; every
+/// inconsistent or impossible value is rejected naming its field.
+#[test]
+fn thermal_keys_parse_and_validate() {
+    let water = "name = \"water\"\ndensity = 1000.0";
+    let thermal = full_with(
+        water,
+        "name = \"water\"\ndensity = 1000.0\nspecific_heat = 4180.0\nconductivity = 0.6",
+    )
+    .replacen(
+        "velocity = [1.0, 0.0, 0.0]",
+        "velocity = [1.0, 0.0, 0.0]\ntemperature = 350.0",
+        1,
+    )
+    .replacen(
+        "size = [1.0, 1.0]",
+        "size = [1.0, 1.0]\ntemperature = 290.0",
+        1,
+    );
+    let case = parse(&thermal).unwrap();
+    assert_eq!(case.materials[0].specific_heat, Some(4180.0));
+    assert_eq!(case.fluid[0].temperature(), 300.0);
+    assert_eq!(case.fluid[1].temperature(), 350.0);
+    assert_eq!(case.walls[0].temperature(), None);
+    assert_eq!(case.walls[1].temperature(), Some(290.0));
+    let h = splat::material::heat_material(&case.materials[0]).unwrap();
+    assert_eq!(h.enthalpy.eval(300.0), 4180.0 * 300.0);
+    assert_eq!(h.conductivity.eval(1000.0), 0.6);
+    for (text, field) in [
+        (
+            thermal.replacen("conductivity = 0.6", "", 1),
+            "materials[0].conductivity",
+        ),
+        (
+            thermal.replacen("specific_heat = 4180.0", "specific_heat = -1.0", 1),
+            "materials[0].specific_heat",
+        ),
+        (
+            thermal.replacen("temperature = 350.0", "temperature = 0.0", 1),
+            "fluid[1].temperature",
+        ),
+        (
+            thermal.replacen("temperature = 290.0", "temperature = -5.0", 1),
+            "walls[1].temperature",
+        ),
+        (
+            thermal.replacen(
+                "conductivity = 0.6",
+                "conductivity = 0.6\nmushy_range = 5.0",
+                1,
+            ),
+            "materials[0].mushy_range",
+        ),
+        (
+            thermal.replacen(
+                "conductivity = 0.6",
+                "conductivity = 0.6\nfile = \"x.toml\"",
+                1,
+            ),
+            "materials[0].file",
+        ),
+        (
+            full_with(
+                water,
+                "name = \"water\"\nspecific_heat = 4180.0\nconductivity = 0.6",
+            ),
+            "materials[0].density",
+        ),
+    ] {
+        assert_fails(&text, field);
+    }
+}
+
+/// A case over the repository's material files: scalars come from the file unless the case
+/// gives them; h(T) carries the latent heat over the mushy range and inverts exactly; a
+/// missing or broken file is named with its field.
+#[test]
+fn material_files_load_resolve_and_reject() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let al2o3 = root.join("reference/materials/al2o3.toml");
+    let case_with = |file: &Path, extra: &str| {
+        MINIMAL.replacen(
+            "name = \"water\"\ndensity = 1000.0",
+            &format!(
+                "name = \"water\"\nfile = {:?}\n{extra}",
+                file.display().to_string()
+            ),
+            1,
+        )
+    };
+    let case = parse(&case_with(&al2o3, "viscosity = 0.1")).unwrap();
+    let m = &case.materials[0];
+    assert_eq!(
+        (m.density, m.viscosity, m.surface_tension),
+        (3950.0, 0.1, 0.8)
+    );
+    let h = splat::material::heat_material(m).unwrap();
+    let latent = h.enthalpy.eval(2345.0) - h.enthalpy.eval(2325.0);
+    assert!(
+        (latent - 1.0895e6).abs() < 0.05 * 1.0895e6,
+        "latent heat over the mushy range {latent}"
+    );
+    for t in [300.0, 1500.0, 2330.0, 2340.0, 2500.0] {
+        let back = h.temperature.eval(h.enthalpy.eval(t));
+        assert!(((back - t) / t).abs() < 1e-12, "{t} -> {back}");
+    }
+    assert!((h.conductivity.eval(300.0) - 32.67).abs() < 1e-9);
+    // The case's mushy range replaces the file's.
+    let wide = parse(&case_with(&al2o3, "mushy_range = 100.0")).unwrap();
+    let hw = splat::material::heat_material(&wide.materials[0]).unwrap();
+    assert!(hw.enthalpy.eval(2300.0) > h.enthalpy.eval(2300.0));
+    let steel = root.join("reference/materials/x105crmo17.toml");
+    assert_eq!(
+        parse(&case_with(&steel, "")).unwrap().materials[0].density,
+        7850.0
+    );
+
+    let msg = assert_fails(
+        &case_with(&root.join("no/such.toml"), ""),
+        "materials[0].file",
+    );
+    assert!(msg.contains("no/such.toml"), "{msg}");
+    let dir = std::env::temp_dir().join(format!("splat-material-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.toml");
+    let text = std::fs::read_to_string(&al2o3).unwrap().replacen(
+        "value = [0, 1438,",
+        "value = [0, -1438,",
+        1,
+    );
+    std::fs::write(&broken, text).unwrap();
+    let msg = assert_fails(&case_with(&broken, ""), "materials[0].file");
+    assert!(
+        msg.contains("solid_enthalpy") && msg.contains("broken.toml"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -377,3 +377,36 @@ fn isothermal_impact_records_the_spread_factor() {
     assert!(max > 1.5 && s.iter().all(|&(_, v)| v <= max), "max {max}");
     assert!(t > 0.0 && t < 3e-6, "at {t}");
 }
+
+/// Issue 4: conduction across a slab between held walls matches the Fourier series within
+/// 1 % at the finest of three resolutions and converges at second order; the enthalpy
+/// account (particles plus heat into the walls) closes to rounding. Measured: error
+/// 3.6e-4, orders 2.07 and 2.04, balance 2.4e-15.
+#[test]
+fn conduction_matches_fourier_series_at_second_order() {
+    let (out, m) = run_smoke("cases/verification/conduction_1d.toml", "cond");
+    let get = |k: &str| m[k].as_f64().unwrap();
+    let e = get("conduction_error");
+    assert!(e > 0.0 && e < 0.01, "conduction_error {e}");
+    assert!(
+        get("conduction_error_2r") > e && get("conduction_error_4r") > get("conduction_error_2r")
+    );
+    let order = get("conduction_order");
+    assert!(order > 1.5, "conduction_order {order}");
+    assert!(get("enthalpy_balance_error") < 1e-10);
+    assert!(get("wall_heat") > 0.0, "the 1000 K slab heats the walls");
+    assert!(get("heat_substeps_mean") >= 2.0, "the heat step sub-cycles");
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header = series.lines().next().unwrap();
+    for col in [
+        "heat_substeps",
+        "wall_heat",
+        "total_enthalpy",
+        "conduction_error",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "{col} missing: {header}"
+        );
+    }
+}

@@ -93,6 +93,11 @@ pub fn parse_case(text: &str, file: &Path) -> Result<Case, CaseError> {
         message: e.to_string().trim_end().to_string(),
     })?;
     case.source = file.to_path_buf();
+    crate::material::resolve(&mut case).map_err(|(field, message)| CaseError::Invalid {
+        file: file.to_path_buf(),
+        field,
+        message,
+    })?;
     validate::validate(&mut case).map_err(|b| CaseError::Invalid {
         file: file.to_path_buf(),
         field: b.field,

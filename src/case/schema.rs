@@ -298,15 +298,16 @@ pub struct Domain {
 pub struct Material {
     /// Material name, referenced by fluid bodies. Required; non-empty, unique.
     pub name: String,
-    /// Rest density in kg/m^3. Required; finite, > 0.
+    /// Rest density in kg/m^3. Required unless `file` gives it; finite, > 0.
+    #[serde(default = "unset")]
     pub density: f64,
-    /// Dynamic viscosity in Pa s (Weiler et al. 2018 implicit solve). Default 0 (inviscid);
-    /// finite, >= 0.
-    #[serde(default)]
+    /// Dynamic viscosity in Pa s (Weiler et al. 2018 implicit solve). Default: `file`'s, else
+    /// 0 (inviscid); finite, >= 0.
+    #[serde(default = "unset")]
     pub viscosity: f64,
-    /// Surface tension coefficient in N/m (CSF, Brackbill et al. 1992). Default 0 (none);
-    /// finite, >= 0.
-    #[serde(default)]
+    /// Surface tension coefficient in N/m (CSF, Brackbill et al. 1992). Default: `file`'s,
+    /// else 0 (none); finite, >= 0.
+    #[serde(default = "unset")]
     pub surface_tension: f64,
     /// Pairwise cohesion coefficient gamma in m^4 kg^-1 s^-2 (Akinci et al. 2013; splat's
     /// stand-in for the seed's IPF). Default 0; finite, >= 0.
@@ -316,6 +317,37 @@ pub struct Material {
     /// Default 0; finite, >= 0.
     #[serde(default)]
     pub adhesion: f64,
+    /// Constant specific heat capacity in J/(kg K): h = c T. Default none; finite, > 0.
+    /// Give it with `conductivity`, or give `file` instead.
+    #[serde(default)]
+    pub specific_heat: Option<f64>,
+    /// Constant thermal conductivity in W/(m K). Default none; finite, > 0.
+    #[serde(default)]
+    pub conductivity: Option<f64>,
+    /// Material file (path relative to the case file, e.g.
+    /// `../../reference/materials/al2o3.toml`): density, viscosity, surface tension and the
+    /// temperature-dependent h(T) and lambda(T). Default none.
+    #[serde(default)]
+    pub file: Option<String>,
+    /// Solidus-liquidus (mushy) range in K over which the file's latent heat is released.
+    /// Default: the file's `mushy_range`; finite, > 0.
+    #[serde(default)]
+    pub mushy_range: Option<f64>,
+    /// The loaded material file (set by the loader).
+    #[serde(skip)]
+    pub loaded: Option<crate::material::MaterialFile>,
+}
+
+/// Marks a scalar the case did not give (resolved from a material file or a default).
+fn unset() -> f64 {
+    f64::NAN
+}
+
+impl Material {
+    /// Whether the material has thermal properties (inline or from a file).
+    pub fn has_thermal(&self) -> bool {
+        self.file.is_some() || self.specific_heat.is_some() || self.conductivity.is_some()
+    }
 }
 
 /// A body of fluid present at t = 0 (`[[fluid]]`, tagged by `shape`).
@@ -336,6 +368,8 @@ pub enum FluidBody {
         max: Vec3,
         /// Initial velocity in m/s. Default zero; finite.
         velocity: Vec3,
+        /// Initial temperature in K. Default 300; finite, > 0.
+        temperature: f64,
     },
     /// Sphere of fluid.
     Sphere {
@@ -350,10 +384,21 @@ pub enum FluidBody {
         stretch: Vec3,
         /// Initial velocity in m/s. Default zero; finite.
         velocity: Vec3,
+        /// Initial temperature in K. Default 300; finite, > 0.
+        temperature: f64,
     },
 }
 
 impl FluidBody {
+    /// Initial temperature of the body [K].
+    pub fn temperature(&self) -> f64 {
+        match self {
+            FluidBody::Block { temperature, .. } | FluidBody::Sphere { temperature, .. } => {
+                *temperature
+            }
+        }
+    }
+
     /// The material name of the body.
     pub fn material(&self) -> &str {
         match self {
@@ -379,6 +424,9 @@ pub enum Wall {
         layers: u32,
         /// Viscous no-slip coupling with the fluid. Default false (free slip).
         no_slip: bool,
+        /// Temperature in K the wall is held at (Dirichlet). Default none (adiabatic);
+        /// finite, > 0.
+        temperature: Option<f64>,
     },
     /// A finite rectangle; fluid on the side the normal points to.
     Plane {
@@ -392,6 +440,9 @@ pub enum Wall {
         layers: u32,
         /// Viscous no-slip coupling with the fluid. Default false (free slip).
         no_slip: bool,
+        /// Temperature in K the wall is held at (Dirichlet). Default none (adiabatic);
+        /// finite, > 0.
+        temperature: Option<f64>,
     },
     /// Terrain `z = h(x, y)` on a uniform grid; fluid above.
     HeightField {
@@ -405,6 +456,9 @@ pub enum Wall {
         layers: u32,
         /// Viscous no-slip coupling with the fluid. Default false (free slip).
         no_slip: bool,
+        /// Temperature in K the wall is held at (Dirichlet). Default none (adiabatic);
+        /// finite, > 0.
+        temperature: Option<f64>,
     },
 }
 
@@ -414,6 +468,14 @@ impl Wall {
         match self {
             Wall::Box { no_slip, .. } | Wall::Plane { no_slip, .. } => *no_slip,
             Wall::HeightField { no_slip, .. } => *no_slip,
+        }
+    }
+
+    /// Temperature the wall is held at [K], if any.
+    pub fn temperature(&self) -> Option<f64> {
+        match self {
+            Wall::Box { temperature, .. } | Wall::Plane { temperature, .. } => *temperature,
+            Wall::HeightField { temperature, .. } => *temperature,
         }
     }
 
@@ -454,6 +516,15 @@ pub enum Analysis {
     },
     /// Droplet shape: series and final metric `sphericity`.
     Sphericity {},
+    /// Conduction across a slab between two walls held at temperatures (`walls[0]` the
+    /// lower at z = channel[0], `walls[1]` the upper at z = channel[1]), from the uniform
+    /// temperature of `fluid[0]`, against the Fourier-series solution, at the level's
+    /// particle radius and at 2 and 4 times it.
+    #[serde(rename = "conduction_1d")]
+    Conduction1d {
+        /// z of the lower and upper wall surfaces in m. Required; lower < upper.
+        channel: [f64; 2],
+    },
     /// Oscillating droplet: mode-2 `deformation` series; measured period against Rayleigh's
     /// omega^2 = 8 sigma / (rho R^3) of the first material and the volume-equivalent radius.
     OscillatingDroplet {},

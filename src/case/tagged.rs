@@ -20,6 +20,9 @@ use super::schema::{Analysis, FluidBody, Vec3, Wall};
 /// Default boundary particle layers of every wall.
 pub(super) const DEFAULT_LAYERS: u32 = 2;
 
+/// Default initial temperature of every fluid body [K].
+pub(super) const DEFAULT_TEMPERATURE: f64 = 300.0;
+
 /// Visitor reading a table as `R`, then converting it to `T`.
 struct ViaRaw<R, T>(PhantomData<(R, T)>);
 
@@ -88,6 +91,7 @@ struct FluidRaw {
     diameter: Option<f64>,
     stretch: Option<Vec3>,
     velocity: Option<Vec3>,
+    temperature: Option<f64>,
 }
 
 impl TryFrom<FluidRaw> for FluidBody {
@@ -102,19 +106,21 @@ impl TryFrom<FluidRaw> for FluidBody {
             ("stretch", r.stretch.is_some()),
         ];
         let velocity = r.velocity.unwrap_or_default();
+        let temperature = r.temperature.unwrap_or(DEFAULT_TEMPERATURE);
         Ok(match r.shape {
             FluidShape::Block => {
                 let t = "shape = \"block\"";
                 only(
                     t,
                     &present,
-                    &["shape", "material", "min", "max", "velocity"],
+                    &["shape", "material", "min", "max", "velocity", "temperature"],
                 )?;
                 FluidBody::Block {
                     material: need(t, "material", r.material)?,
                     min: need(t, "min", r.min)?,
                     max: need(t, "max", r.max)?,
                     velocity,
+                    temperature,
                 }
             }
             FluidShape::Sphere => {
@@ -129,6 +135,7 @@ impl TryFrom<FluidRaw> for FluidBody {
                     diameter: need(t, "diameter", r.diameter)?,
                     stretch: r.stretch.unwrap_or([1.0; 3]),
                     velocity,
+                    temperature,
                 }
             }
         })
@@ -149,6 +156,7 @@ struct WallRaw {
     shape: WallShape,
     layers: Option<u32>,
     no_slip: Option<bool>,
+    temperature: Option<f64>,
     min: Option<Vec3>,
     max: Option<Vec3>,
     open_top: Option<bool>,
@@ -177,6 +185,7 @@ impl TryFrom<WallRaw> for Wall {
         ];
         let layers = r.layers.unwrap_or(DEFAULT_LAYERS);
         let no_slip = r.no_slip.unwrap_or(false);
+        let temperature = r.temperature;
         Ok(match r.shape {
             WallShape::Box => {
                 let t = "shape = \"box\"";
@@ -191,6 +200,7 @@ impl TryFrom<WallRaw> for Wall {
                     open_top: r.open_top.unwrap_or(false),
                     layers,
                     no_slip,
+                    temperature,
                 }
             }
             WallShape::Plane => {
@@ -206,6 +216,7 @@ impl TryFrom<WallRaw> for Wall {
                     size: need(t, "size", r.size)?,
                     layers,
                     no_slip,
+                    temperature,
                 }
             }
             WallShape::HeightField => {
@@ -218,6 +229,7 @@ impl TryFrom<WallRaw> for Wall {
                     heights: need(t, "heights", r.heights)?,
                     layers,
                     no_slip,
+                    temperature,
                 }
             }
         })
@@ -233,6 +245,8 @@ enum AnalysisKind {
     Sphericity,
     OscillatingDroplet,
     Spread,
+    #[serde(rename = "conduction_1d")]
+    Conduction1d,
 }
 
 #[derive(Deserialize)]
@@ -282,6 +296,13 @@ impl TryFrom<AnalysisRaw> for Analysis {
             AnalysisKind::OscillatingDroplet => {
                 only("kind = \"oscillating_droplet\"", &present, &["kind"])?;
                 Analysis::OscillatingDroplet {}
+            }
+            AnalysisKind::Conduction1d => {
+                let t = "kind = \"conduction_1d\"";
+                only(t, &present, &["kind", "channel"])?;
+                Analysis::Conduction1d {
+                    channel: need(t, "channel", r.channel)?,
+                }
             }
             AnalysisKind::Poiseuille => {
                 let t = "kind = \"poiseuille\"";

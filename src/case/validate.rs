@@ -213,6 +213,12 @@ fn materials(case: &Case) -> V {
                 format!("duplicate material name {:?}", m.name),
             )?;
         }
+        if m.density.is_nan() {
+            bad(
+                format!("materials[{i}].density"),
+                "required (in kg/m^3), or from a material file (`file`)",
+            )?;
+        }
         positive(&format!("materials[{i}].density"), m.density)?;
         for (key, v) in [
             ("viscosity", m.viscosity),
@@ -227,6 +233,54 @@ fn materials(case: &Case) -> V {
                 )?;
             }
         }
+        thermal(case, i, m)?;
+    }
+    Ok(())
+}
+
+/// Thermal keys of material `i`: inline constants together, or a file, not both; and
+/// either every material has thermal properties or none has.
+fn thermal(case: &Case, i: usize, m: &crate::case::Material) -> V {
+    let p = format!("materials[{i}]");
+    for (key, v) in [
+        ("specific_heat", m.specific_heat),
+        ("conductivity", m.conductivity),
+        ("mushy_range", m.mushy_range),
+    ] {
+        if let Some(v) = v {
+            positive(&format!("{p}.{key}"), v)?;
+        }
+    }
+    let inline = m.specific_heat.is_some() || m.conductivity.is_some();
+    if inline && m.file.is_some() {
+        bad(
+            format!("{p}.file"),
+            "give either a material file or specific_heat and conductivity, not both",
+        )?;
+    }
+    if inline && (m.specific_heat.is_none() || m.conductivity.is_none()) {
+        let missing = if m.specific_heat.is_none() {
+            "specific_heat"
+        } else {
+            "conductivity"
+        };
+        bad(
+            format!("{p}.{missing}"),
+            "specific_heat and conductivity go together (J/(kg K) and W/(m K))",
+        )?;
+    }
+    if m.mushy_range.is_some() && m.file.is_none() {
+        bad(
+            format!("{p}.mushy_range"),
+            "a mushy range needs a material file (`file`) with a latent heat",
+        )?;
+    }
+    if case.materials.iter().any(|o| o.has_thermal()) && !m.has_thermal() {
+        bad(
+            format!("{p}.conductivity"),
+            "another material has thermal properties, so this one needs them too \
+             (specific_heat and conductivity, or file)",
+        )?;
     }
     Ok(())
 }
@@ -247,6 +301,13 @@ fn fluid(case: &Case) -> V {
                     body.material(),
                     known.join(", ")
                 ),
+            )?;
+        }
+        let t = body.temperature();
+        if !(t.is_finite() && t > 0.0) {
+            bad(
+                format!("{p}.temperature"),
+                format!("expected a temperature in K > 0, got {t}"),
             )?;
         }
         let (smallest, field) = match body {
@@ -313,6 +374,14 @@ fn fluid(case: &Case) -> V {
 }
 
 fn wall(p: &str, wall: &mut Wall) -> V {
+    if let Some(t) = wall.temperature()
+        && !(t.is_finite() && t > 0.0)
+    {
+        bad(
+            format!("{p}.temperature"),
+            format!("expected a temperature in K > 0, got {t}"),
+        )?;
+    }
     if !(1..=4).contains(&wall.layers()) {
         bad(
             format!("{p}.layers"),
@@ -406,6 +475,33 @@ fn analysis(case: &Case) -> V {
             "analysis.kind",
             "an oscillating_droplet analysis needs materials[0].surface_tension > 0",
         )?;
+    }
+    if let Some(Analysis::Conduction1d { channel: [lo, hi] }) = case.analysis {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            bad(
+                "analysis.channel",
+                format!("expected [lower z, upper z] in m with lower < upper, got [{lo}, {hi}]"),
+            )?;
+        }
+        let held = case
+            .walls
+            .iter()
+            .filter(|w| w.temperature().is_some())
+            .count();
+        if case.walls.len() < 2 || held < 2 || case.walls[0].temperature().is_none() {
+            bad(
+                "analysis.kind",
+                "a conduction_1d analysis needs walls[0] (lower) and walls[1] (upper) \
+                 with a temperature each",
+            )?;
+        }
+        if !case.materials.iter().all(|m| m.specific_heat.is_some()) {
+            bad(
+                "analysis.kind",
+                "a conduction_1d analysis needs constant properties (specific_heat and \
+                 conductivity) in every material",
+            )?;
+        }
     }
     if let Some(Analysis::Poiseuille { channel: [lo, hi] }) = case.analysis
         && !(lo.is_finite() && hi.is_finite() && lo < hi)

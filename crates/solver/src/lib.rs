@@ -15,6 +15,7 @@ pub mod pipeline;
 pub mod sampling;
 pub mod stage;
 pub mod state;
+pub mod table;
 
 /// 3-vector of f64 used for every position, velocity and acceleration.
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -48,6 +48,8 @@ pub struct StageReport {
     pub iterations: u32,
     /// Final residual of an inner solver (0 for explicit stages).
     pub residual: f64,
+    /// Heat that flowed into walls held at a temperature during the step [J] (heat stages).
+    pub wall_heat: f64,
 }
 
 /// One model in the step pipeline. Contract: a stage writes only what its slot allows, works

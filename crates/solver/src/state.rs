@@ -7,6 +7,9 @@
 
 use crate::Vec3;
 
+/// Temperature of a new particle [K] until a heat model sets it.
+pub const DEFAULT_TEMPERATURE: f64 = 300.0;
+
 /// What a dynamic particle takes part in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
@@ -44,6 +47,10 @@ pub struct ParticleSet {
     pub kappa: Vec<f64>,
     /// DFSPH warm start: divergence-solver stiffness [m^2/s^2].
     pub kappa_v: Vec<f64>,
+    /// Specific enthalpy [J/kg] (the conserved heat variable; 0 when no heat model runs).
+    pub enthalpy: Vec<f64>,
+    /// Temperature [K], T(enthalpy) after every heat step (300 K when no heat model runs).
+    pub temperature: Vec<f64>,
 }
 
 impl ParticleSet {
@@ -79,6 +86,8 @@ impl ParticleSet {
         self.id.push(id);
         self.kappa.push(0.0);
         self.kappa_v.push(0.0);
+        self.enthalpy.push(0.0);
+        self.temperature.push(DEFAULT_TEMPERATURE);
     }
 
     /// Reorders every field so that new index k holds old particle `perm[k]`.
@@ -94,9 +103,16 @@ impl ParticleSet {
         permute_vec(&mut self.pressure, perm, &mut scratch.f);
         permute_vec(&mut self.kappa, perm, &mut scratch.f);
         permute_vec(&mut self.kappa_v, perm, &mut scratch.f);
+        permute_vec(&mut self.enthalpy, perm, &mut scratch.f);
+        permute_vec(&mut self.temperature, perm, &mut scratch.f);
         permute_vec(&mut self.material, perm, &mut scratch.u16);
         permute_vec(&mut self.phase, perm, &mut scratch.phase);
         permute_vec(&mut self.id, perm, &mut scratch.u32);
+    }
+
+    /// Total enthalpy sum m h [J] (deterministic reduction).
+    pub fn total_enthalpy(&self) -> f64 {
+        crate::par::sum(self.len(), |i| self.mass[i] * self.enthalpy[i])
     }
 
     /// Kinetic energy sum m v^2 / 2 [J] (deterministic reduction).
@@ -139,6 +155,7 @@ mod tests {
                 i,
             );
             p.kappa[i as usize] = i as f64 * 2.0;
+            p.temperature[i as usize] = 300.0 + i as f64;
         }
         let mut s = PermuteScratch::default();
         p.permute(&[4, 2, 0, 1, 3], &mut s);
@@ -148,6 +165,7 @@ mod tests {
             assert_eq!(p.v[k].y, id);
             assert_eq!(p.rest_density[k], 1000.0 + id);
             assert_eq!(p.kappa[k], 2.0 * id);
+            assert_eq!(p.temperature[k], 300.0 + id);
             assert_eq!(p.material[k] as f64, id);
         }
     }

@@ -2,6 +2,7 @@
 
 pub mod boundary;
 pub mod gradient_correction_bonet1999;
+pub mod heat;
 pub mod pressure;
 pub mod surface_tension;
 pub mod viscosity;

@@ -190,6 +190,7 @@ impl Stage for Weiler2018 {
         Ok(StageReport {
             iterations: info.iterations,
             residual: info.residual,
+            ..StageReport::default()
         })
     }
 }

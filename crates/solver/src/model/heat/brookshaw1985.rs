@@ -1,0 +1,276 @@
+//! Heat conduction on enthalpy.
+//!
+//! L. Brookshaw, "A method of calculating radiative heat diffusion in particle simulations",
+//! Proceedings of the Astronomical Society of Australia 6(2) (1985) 207-210,
+//! doi:10.1017/S1323358000018117; with the harmonic-mean conductivity of Cleary & Monaghan
+//! 1999 (J. Comput. Phys. 148, 227), as in the seed's Eq. 7:
+//!
+//!   rho_i dh_i/dt = sum_j V_j 4 lambda_i lambda_j / (lambda_i + lambda_j) (T_i - T_j)
+//!                   (grad_i W_ij . x_ij) / |x_ij|^2,
+//!
+//! with V_j = m_j / rho_j. Since grad_i W_ij = x_ij gf_ij, the last factor is gf_ij (< 0), so
+//! heat flows from hot to cold. Each pair's heat m_i dh_i = V_i V_j K_ij (T_i - T_j) gf_ij dt
+//! is antisymmetric in i and j, so the total enthalpy of an isolated set is conserved to
+//! rounding. Wall particles of a wall held at T_w (Dirichlet) enter with the fluid's own
+//! conductivity (K = 2 lambda_i) at the temperature extrapolated linearly through the wall
+//! surface, T_k = T_w - (T_i - T_w) d_k / d_i (d_k the wall particle's depth behind the
+//! surface, d_i the fluid particle's height above it, at least half a spacing): the mirror
+//! of Morris, Fox & Zhu 1997 (J. Comput. Phys. 136, 214, Eq. 30) without its cap, so that a
+//! linear profile through T_w is exact and the wall condition is second-order. Without wall
+//! geometry the wall particles sit at T_w (first order: the profile kinks at the surface).
+//! Other walls and free surfaces are adiabatic. Temperatures follow from enthalpy through
+//! each material's exact inverse table after every substep.
+//!
+//! The pair conductance carries the moment normalisation (gamma_i + gamma_j) / 2 with
+//! gamma_i = min(1, -3 / sum_j V_j |x_ij|^2 gf_ij) over the conducting partners (the trace
+//! form of Bonet & Lok 1999, as the pressure gradient's): on the cubic-spline lattice the
+//! trace is 2 % too large, which made every long-wave decay rate 1.5 to 2 % too fast
+//! (measured: 1.013 of alpha k^2 at 40 spacings per wavelength without it). The clamp at 1
+//! leaves free surfaces and adiabatic walls, where the partner set is deficient, as they
+//! are; the pair mean keeps the pair heat antisymmetric.
+//!
+//! Explicit (forward Euler) in substeps: the substep is at most half of 1 / max_i D_i with
+//! D_i = sum_j V_j K_ij |gf_ij| / (rho_i c_i), c_i = dh/dT at T_i. 1 / D_i is the bound under
+//! which the update is monotone (and, by Gershgorin, stable); the half covers the change of
+//! c and lambda with temperature within a step.
+
+use crate::par;
+use crate::stage::{Slot, Stage, StageContext, StageReport};
+use crate::table::Table;
+
+/// Fraction of the monotonicity bound 1 / max D_i used as the substep.
+pub const SUBSTEP_SAFETY: f64 = 0.5;
+
+/// Upper bound on substeps per flow step: more means the heat step is far tighter than the
+/// flow step, which the run reports as an error instead of grinding on.
+pub const MAX_SUBSTEPS: u32 = 100_000;
+
+/// Where a wall particle sits relative to its wall's surface.
+#[derive(Clone, Copy, Debug)]
+pub struct WallPoint {
+    /// Unit normal of the surface, pointing into the fluid.
+    pub normal: crate::Vec3,
+    /// Depth behind the surface [m] (> 0).
+    pub depth: f64,
+}
+
+/// Thermal properties of one material.
+#[derive(Clone, Debug)]
+pub struct HeatMaterial {
+    /// Specific enthalpy h(T) [J/kg], strictly increasing.
+    pub enthalpy: Table,
+    /// Its inverse T(h) [K].
+    pub temperature: Table,
+    /// Thermal conductivity lambda(T) [W/(m K)].
+    pub conductivity: Table,
+}
+
+impl HeatMaterial {
+    /// From h(T) (strictly increasing) and lambda(T).
+    pub fn new(enthalpy: Table, conductivity: Table) -> Self {
+        let temperature = enthalpy.inverse();
+        Self {
+            enthalpy,
+            temperature,
+            conductivity,
+        }
+    }
+}
+
+/// The conduction stage.
+#[derive(Debug)]
+pub struct Brookshaw1985 {
+    /// Per material index.
+    pub materials: Vec<HeatMaterial>,
+    /// Per wall index: the temperature it is held at [K], or None (adiabatic).
+    pub wall_temperature: Vec<Option<f64>>,
+    /// Per boundary particle, its place behind its wall's surface (empty: wall particles
+    /// sit at the wall temperature, first order).
+    pub wall_geometry: Vec<WallPoint>,
+    /// Heat that has flowed from the particles into the held walls since the start [J].
+    pub wall_heat: f64,
+    /// Substeps of the last step.
+    pub substeps: u32,
+    q: Vec<f64>,
+    lambda: Vec<f64>,
+    gamma: Vec<f64>,
+}
+
+impl Brookshaw1985 {
+    /// A stage for these materials and wall temperatures.
+    pub fn new(materials: Vec<HeatMaterial>, wall_temperature: Vec<Option<f64>>) -> Self {
+        Self {
+            materials,
+            wall_temperature,
+            wall_geometry: Vec::new(),
+            wall_heat: 0.0,
+            substeps: 0,
+            q: Vec::new(),
+            lambda: Vec::new(),
+            gamma: Vec::new(),
+        }
+    }
+
+    /// Sets every particle's enthalpy from its temperature (call once before the first step).
+    pub fn init_enthalpy(&self, p: &mut crate::state::ParticleSet) {
+        for i in 0..p.len() {
+            p.enthalpy[i] = self.materials[p.material[i] as usize]
+                .enthalpy
+                .eval(p.temperature[i]);
+        }
+    }
+}
+
+impl Stage for Brookshaw1985 {
+    fn name(&self) -> &'static str {
+        "brookshaw1985"
+    }
+
+    fn slot(&self) -> Slot {
+        Slot::PostStep
+    }
+
+    fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
+        let p = &mut *ctx.particles;
+        let nb = ctx.neighbours;
+        let (bvol, bwall) = (&ctx.boundary.volume, &ctx.boundary.wall);
+        let mats = &self.materials;
+        let walls = &self.wall_temperature;
+        let geometry = &self.wall_geometry;
+        let (bx, domain) = (ctx.boundary.x(), ctx.domain);
+        let half_spacing = 0.25 * ctx.kernel.support_radius();
+        // (T_i - T_k) / (T_i - T_w) for fluid particle at x and wall particle k.
+        let mirror = |x: &crate::Vec3, k: usize| -> f64 {
+            match geometry.get(k) {
+                Some(g) => {
+                    let d = (g.normal.dot(&domain.delta(x, &bx[k])) - g.depth).max(half_spacing);
+                    1.0 + g.depth / d
+                }
+                None => 1.0,
+            }
+        };
+        let n = p.len();
+        self.q.resize(n, 0.0);
+        self.lambda.resize(n, 0.0);
+        self.gamma.resize(n, 1.0);
+        {
+            let (x, mass, rho) = (&p.x, &p.mass, &p.density);
+            par::for_each(&mut self.gamma, |i, g| {
+                let (js, gs) = nb.fluid.of(i);
+                let mut trace = 0.0;
+                for (&j, &gf) in js.iter().zip(gs) {
+                    let j = j as usize;
+                    trace += mass[j] / rho[j] * domain.delta(&x[i], &x[j]).norm_squared() * gf;
+                }
+                let (ks, gs) = nb.boundary.of(i);
+                for (&k, &gf) in ks.iter().zip(gs) {
+                    let k = k as usize;
+                    if walls[bwall[k] as usize].is_some() {
+                        trace += bvol[k] * domain.delta(&x[i], &bx[k]).norm_squared() * gf;
+                    }
+                }
+                *g = if trace < 0.0 {
+                    (-3.0 / trace).min(1.0)
+                } else {
+                    1.0
+                };
+            });
+        }
+        let gamma = &self.gamma;
+        let mut remaining = ctx.dt;
+        let mut substeps = 0u32;
+        let mut step_wall_heat = 0.0;
+        while remaining > 0.0 {
+            {
+                let (t, mat) = (&p.temperature, &p.material);
+                par::for_each(&mut self.lambda, |i, l| {
+                    *l = mats[mat[i] as usize].conductivity.eval(t[i]);
+                });
+            }
+            let lambda = &self.lambda;
+            let (t, mass, rho, x) = (&p.temperature, &p.mass, &p.density, &p.x);
+            let vol = |i: usize| mass[i] / rho[i];
+            // Harmonic-mean conductance of a pair, with the pair's moment normalisation.
+            let conductance = |i: usize, j: usize| {
+                0.5 * (gamma[i] + gamma[j]) * (4.0 * lambda[i] * lambda[j])
+                    / (lambda[i] + lambda[j])
+            };
+            // D_i [1/s] of the monotonicity bound.
+            let d_max = par::max(n, |i| {
+                let (js, gs) = nb.fluid.of(i);
+                let mut s = 0.0;
+                for (&j, &gf) in js.iter().zip(gs) {
+                    let j = j as usize;
+                    let k = conductance(i, j);
+                    s -= vol(j) * k * gf;
+                }
+                let (ks, gs) = nb.boundary.of(i);
+                for (&k, &gf) in ks.iter().zip(gs) {
+                    let k = k as usize;
+                    if walls[bwall[k] as usize].is_some() {
+                        s -= bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
+                    }
+                }
+                let c = mats[p.material[i] as usize].enthalpy.slope(t[i]);
+                s / (rho[i] * c)
+            });
+            let h = if d_max > 0.0 {
+                remaining.min(SUBSTEP_SAFETY / d_max)
+            } else {
+                remaining
+            };
+            // Heat into particle i this substep [J]; the wall part separately for the
+            // account (summed in a fixed order: deterministic).
+            let wall_q = par::for_each_sum(&mut self.q, |i, q| {
+                let (js, gs) = nb.fluid.of(i);
+                let vi = vol(i);
+                let mut s = 0.0;
+                for (&j, &gf) in js.iter().zip(gs) {
+                    let j = j as usize;
+                    let k = conductance(i, j);
+                    s += (vi * vol(j)) * k * (t[i] - t[j]) * gf;
+                }
+                let (ks, gs) = nb.boundary.of(i);
+                let mut w = 0.0;
+                for (&k, &gf) in ks.iter().zip(gs) {
+                    let k = k as usize;
+                    if let Some(tw) = walls[bwall[k] as usize] {
+                        let dt = (t[i] - tw) * mirror(&x[i], k);
+                        w += (vi * bvol[k]) * (2.0 * gamma[i] * lambda[i]) * dt * gf;
+                    }
+                }
+                *q = (s + w) * h;
+                -w * h
+            });
+            self.wall_heat += wall_q;
+            step_wall_heat += wall_q;
+            {
+                let q = &self.q;
+                let (mass, mat) = (&p.mass, &p.material);
+                par::for_each(&mut p.enthalpy, |i, e| *e += q[i] / mass[i]);
+                let e = &p.enthalpy;
+                par::for_each(&mut p.temperature, |i, t| {
+                    *t = mats[mat[i] as usize].temperature.eval(e[i]);
+                });
+            }
+            remaining -= h;
+            substeps += 1;
+            if substeps > MAX_SUBSTEPS {
+                return Err(crate::SolverError::Model {
+                    model: "brookshaw1985",
+                    message: format!(
+                        "more than {MAX_SUBSTEPS} heat substeps in one step of {:.3e} s \
+                         (substep {h:.3e} s): lower solver.dt_max",
+                        ctx.dt
+                    ),
+                });
+            }
+        }
+        self.substeps = substeps;
+        Ok(StageReport {
+            iterations: substeps,
+            residual: 0.0,
+            wall_heat: step_wall_heat,
+        })
+    }
+}

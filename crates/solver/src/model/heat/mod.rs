@@ -1,0 +1,3 @@
+//! Heat transfer.
+
+pub mod brookshaw1985;

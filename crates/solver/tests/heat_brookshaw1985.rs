@@ -1,0 +1,180 @@
+//! Brookshaw 1985 conduction on enthalpy: the decay rate of a Fourier mode, conservation of
+//! enthalpy, and the exact inverse of the enthalpy table.
+
+mod common;
+use proptest::prelude::*;
+use splat_solver::Vec3;
+use splat_solver::domain::Domain;
+use splat_solver::model::heat::brookshaw1985::{Brookshaw1985, HeatMaterial};
+use splat_solver::pipeline::{Solver, WallParticles};
+use splat_solver::sampling;
+use splat_solver::stage::{Stage, StageContext};
+use splat_solver::state::ParticleSet;
+use splat_solver::table::{Extend, Table};
+
+const R: f64 = 0.005;
+
+/// Runs the stage `steps` times on a copy of the solver's particles (fixed positions).
+fn run(solver: &Solver, stage: &mut Brookshaw1985, dt: f64, steps: usize) -> Vec<ParticleSet> {
+    let mut p = solver.particles.clone();
+    let mut accel = vec![Vec3::zeros(); p.len()];
+    let mut out = vec![p.clone()];
+    for _ in 0..steps {
+        let mut ctx = StageContext {
+            particles: &mut p,
+            accel: &mut accel,
+            boundary: &solver.boundary,
+            neighbours: solver.neighbours(),
+            kernel: solver.kernel(),
+            domain: solver.domain(),
+            dt,
+            time: 0.0,
+        };
+        stage.apply(&mut ctx).unwrap();
+        out.push(p.clone());
+    }
+    out
+}
+
+/// Constant properties: h = c (T - 0 K), lambda constant.
+fn constant(c: f64, lambda: f64) -> HeatMaterial {
+    HeatMaterial::new(
+        Table::monotone(vec![0.0, 1.0], vec![0.0, c]).unwrap(),
+        Table::constant(lambda),
+    )
+}
+
+/// A fully periodic lattice with T = T0 + dT sin(2 pi z / L) decays at alpha k^2 within 2 %
+/// (Brookshaw's Laplacian with the moment normalisation, 20 lattice spacings per
+/// wavelength: measured 0.988; 0.968 at 10 and 0.993 at 40 spacings, and 1.008 at 20
+/// without the normalisation).
+#[test]
+fn fourier_mode_decays_at_alpha_k_squared() {
+    let s = 2.0 * R;
+    let l = 20.0 * s;
+    let mut p = ParticleSet::default();
+    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
+        p.push_fluid(x, Vec3::zeros(), s * s * s, 1000.0, 0);
+    }
+    let k = 2.0 * std::f64::consts::PI / l;
+    for i in 0..p.len() {
+        p.temperature[i] = 500.0 + 100.0 * (k * p.x[i].z).sin();
+    }
+    let mut solver = common::periodic_solver(R, l, p);
+    let (c, lambda) = (1000.0, 50.0);
+    let alpha = lambda / (1000.0 * c);
+    let mut stage = Brookshaw1985::new(vec![constant(c, lambda)], vec![]);
+    stage.init_enthalpy(&mut solver.particles);
+    let dt = 0.01 / (alpha * k * k);
+    let out = run(&solver, &mut stage, dt, 1);
+    let (a, b) = (&out[0], &out[1]);
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..a.len() {
+        let f = a.temperature[i] - 500.0;
+        num += (b.temperature[i] - a.temperature[i]) * f;
+        den += f * f;
+    }
+    let rate = -num / den / dt;
+    let exact = alpha * k * k;
+    assert!(
+        (rate / exact - 1.0).abs() < 0.02,
+        "decay rate {rate} against alpha k^2 = {exact} (ratio {})",
+        rate / exact
+    );
+    assert!(stage.substeps >= 1);
+}
+
+/// An isolated jittered blob of two materials with temperature-dependent conductivities, a
+/// latent-heat segment and temperatures from 300 K to 2500 K conserves its total enthalpy to
+/// 1e-10 relative per step, and no wall exchanges heat.
+#[test]
+fn isolated_blob_conserves_enthalpy() {
+    let s = 2.0 * R;
+    let mut p = ParticleSet::default();
+    let mut seed = 11u64;
+    for x in sampling::sphere(Vec3::zeros(), 0.1, s) {
+        let j = Vec3::new(
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+        );
+        let m = (common::lcg(&mut seed) > 0.0) as u16;
+        let rho = if m == 0 { 3950.0 } else { 7850.0 };
+        p.push_fluid(x + j * (0.3 * s), Vec3::zeros(), s * s * s, rho, m);
+    }
+    for i in 0..p.len() {
+        p.temperature[i] = 1400.0 + 2200.0 * common::lcg(&mut seed);
+    }
+    let domain = Domain {
+        min: Vec3::repeat(-0.2),
+        max: Vec3::repeat(0.2),
+        periodic: [false; 3],
+    };
+    let mut solver = Solver::new(
+        common::params(R, Vec3::zeros()),
+        domain,
+        p,
+        WallParticles::default(),
+    )
+    .unwrap();
+    let latent = HeatMaterial::new(
+        Table::monotone(
+            vec![0.0, 2300.0, 2330.0, 4000.0],
+            vec![0.0, 2.9e6, 4.0e6, 7.2e6],
+        )
+        .unwrap(),
+        Table::new(vec![300.0, 2000.0], vec![30.0, 6.0], Extend::Constant).unwrap(),
+    );
+    let steel = HeatMaterial::new(
+        Table::monotone(vec![0.0, 1000.0, 3000.0], vec![0.0, 5e5, 1.6e6]).unwrap(),
+        Table::new(vec![300.0, 1500.0], vec![20.0, 30.0], Extend::Constant).unwrap(),
+    );
+    let mut stage = Brookshaw1985::new(vec![latent, steel], vec![]);
+    stage.init_enthalpy(&mut solver.particles);
+    let out = run(&solver, &mut stage, 2.0, 5);
+    for w in out.windows(2) {
+        let (h0, h1) = (w[0].total_enthalpy(), w[1].total_enthalpy());
+        assert!(((h1 - h0) / h0).abs() < 1e-10, "enthalpy {h0} -> {h1}");
+    }
+    // Heat did flow: the temperature spread narrows.
+    let spread = |p: &ParticleSet| {
+        let m = p.temperature.iter().sum::<f64>() / p.len() as f64;
+        p.temperature.iter().map(|t| (t - m).powi(2)).sum::<f64>()
+    };
+    assert!(spread(&out[5]) < 0.9 * spread(&out[0]));
+    assert_eq!(stage.wall_heat, 0.0);
+}
+
+/// Random strictly increasing tables with a steep (latent-heat) segment: T(h(T)) = T to
+/// 1e-9 relative, on the table, beyond it and across the steep segment.
+fn monotone_table() -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
+    (
+        prop::collection::vec((1.0f64..500.0, 1e2f64..1e6), 2..8),
+        0usize..8,
+    )
+        .prop_map(|(steps, latent)| {
+            let (mut t, mut h) = (vec![200.0], vec![1e5]);
+            for (k, (dt, dh)) in steps.into_iter().enumerate() {
+                let (dt, dh) = if k == latent { (1e-3, 1e6) } else { (dt, dh) };
+                t.push(t.last().unwrap() + dt);
+                h.push(h.last().unwrap() + dh);
+            }
+            (t, h)
+        })
+}
+
+proptest! {
+    #[test]
+    fn enthalpy_table_round_trips((t, h) in monotone_table(), u in 0.0f64..1.0) {
+        let table = Table::monotone(t.clone(), h).unwrap();
+        let inverse = table.inverse();
+        let (lo, hi) = (t[0] - 100.0, t[t.len() - 1] + 100.0);
+        let temp = lo + u * (hi - lo);
+        let back = inverse.eval(table.eval(temp));
+        prop_assert!(((back - temp) / temp).abs() < 1e-9, "{temp} -> {back}");
+        for &tk in &t {
+            let back = inverse.eval(table.eval(tk));
+            prop_assert!(((back - tk) / tk).abs() < 1e-9, "{tk} -> {back}");
+        }
+    }
+}
