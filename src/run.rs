@@ -76,8 +76,14 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let enthalpy_0 = solver.particles.total_enthalpy();
     let mut wall_heat = 0.0;
     let conduction = analysis::Conduction1d::of(case);
+    let stefan = analysis::Stefan::of(case);
+    // Largest relative front error over the output times of the run's second half.
+    let mut stefan_worst: f64 = 0.0;
+    let contact = analysis::ContactTemperature::of(case);
     match case.analysis {
         Some(Analysis::Conduction1d { .. }) => header.push("conduction_error"),
+        Some(Analysis::Stefan { .. }) => header.extend(["stefan_front", "stefan_front_exact"]),
+        Some(Analysis::ContactTemperature { .. }) => header.push("contact_temperature"),
         Some(Analysis::Hydrostatic { .. }) => header.extend(["pressure_error", "max_velocity"]),
         Some(Analysis::DamBreak {}) => header.push("front_x"),
         Some(Analysis::Poiseuille { .. }) => header.push("poiseuille_error"),
@@ -138,6 +144,19 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             match case.analysis {
                 Some(Analysis::Conduction1d { .. }) => {
                     row.push(conduction.as_ref().map_or(f64::NAN, |c| c.error(&solver)))
+                }
+                Some(Analysis::Stefan { .. }) => match &stefan {
+                    Some(s) => {
+                        let (front, exact) = (s.front(&solver), s.exact(t));
+                        if t >= 0.5 * case.end_time - eps {
+                            stefan_worst = stefan_worst.max((front / exact - 1.0).abs());
+                        }
+                        row.extend([front, exact])
+                    }
+                    None => row.extend([f64::NAN, f64::NAN]),
+                },
+                Some(Analysis::ContactTemperature { .. }) => {
+                    row.push(contact.as_ref().map_or(f64::NAN, |c| c.measured(&solver)))
                 }
                 Some(Analysis::Hydrostatic { .. }) => row.extend([
                     analysis::hydrostatic_pressure_error(&solver, &column, g),
@@ -227,6 +246,23 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         );
     }
     match case.analysis {
+        Some(Analysis::Stefan { .. }) => {
+            let s = stefan
+                .as_ref()
+                .expect("validated: material file and held wall");
+            let (front, exact) = (s.front(&solver), s.exact(solver.time()));
+            metrics.insert("stefan_front".into(), front);
+            metrics.insert("stefan_front_exact".into(), exact);
+            metrics.insert("stefan_front_error_end".into(), (front / exact - 1.0).abs());
+            metrics.insert("stefan_front_error".into(), stefan_worst);
+            metrics.insert("stefan_number".into(), s.stefan_number);
+        }
+        Some(Analysis::ContactTemperature { .. }) => {
+            let c = contact.as_ref().expect("validated: constant properties");
+            metrics.insert("contact_temperature".into(), c.measured(&solver));
+            metrics.insert("contact_temperature_exact".into(), c.exact);
+            metrics.insert("contact_temperature_error".into(), c.error(&solver));
+        }
         Some(Analysis::Conduction1d { .. }) => {
             // The case studies its own convergence: the same case at 2 and 4 times r.
             let c = conduction.as_ref().expect("validated: two held walls");

@@ -410,3 +410,30 @@ fn conduction_matches_fourier_series_at_second_order() {
         );
     }
 }
+
+/// Issue 4: the one-phase Stefan front follows Neumann's solution within 5 % over the
+/// second half of the run (latent heat over a 2 K mushy range). Measured: largest error
+/// 0.013, 8e-5 at the end (4.139 mm against 4.139 mm).
+#[test]
+fn stefan_front_follows_neumann() {
+    let (_, m) = run_smoke("cases/verification/stefan.toml", "stefan");
+    let e = m["stefan_front_error"].as_f64().unwrap();
+    assert!(e > 0.0 && e < 0.05, "stefan_front_error {e}");
+    let front = m["stefan_front"].as_f64().unwrap();
+    assert!(front > 0.003, "the front moved 4 mm in 2 s: {front}");
+    assert!(m["enthalpy_balance_error"].as_f64().unwrap() < 1e-10);
+}
+
+/// Issue 4: two half-spaces in contact hold the effusivity-weighted interface temperature
+/// within 3 % of their difference (the check of the seed's 1100 K). Measured: 1133.24 K
+/// against 1133.24 K (error 8e-8). Asserted at 1e-3, tighter than the issue's 3 %: an
+/// arithmetic instead of harmonic mean conductance at the interface gives 0.0025, a doubled
+/// conductivity on one side 0.08.
+#[test]
+fn contact_temperature_is_the_effusivity_mean() {
+    let (_, m) = run_smoke("cases/verification/contact_temperature.toml", "contact");
+    let e = m["contact_temperature_error"].as_f64().unwrap();
+    assert!(e < 1e-3, "contact_temperature_error {e}");
+    let exact = m["contact_temperature_exact"].as_f64().unwrap();
+    assert!((exact - 1133.24).abs() < 0.01, "exact {exact}");
+}

@@ -525,6 +525,19 @@ pub enum Analysis {
         /// z of the lower and upper wall surfaces in m. Required; lower < upper.
         channel: [f64; 2],
     },
+    /// One-phase Stefan problem: `materials[0]` (from a material file) at its liquidus
+    /// frozen from `walls[0]`, held below it, at z = `surface_z`; the front against
+    /// Neumann's solution.
+    Stefan {
+        /// z of the held wall's surface in m. Required; finite.
+        surface_z: f64,
+    },
+    /// Two half-spaces (`fluid[0]` below, `fluid[1]` above z = `interface_z`, constant
+    /// properties) in contact: the interface temperature against the effusivity mean.
+    ContactTemperature {
+        /// z of the contact plane in m. Required; finite.
+        interface_z: f64,
+    },
     /// Oscillating droplet: mode-2 `deformation` series; measured period against Rayleigh's
     /// omega^2 = 8 sigma / (rho R^3) of the first material and the volume-equivalent radius.
     OscillatingDroplet {},

@@ -247,6 +247,8 @@ enum AnalysisKind {
     Spread,
     #[serde(rename = "conduction_1d")]
     Conduction1d,
+    Stefan,
+    ContactTemperature,
 }
 
 #[derive(Deserialize)]
@@ -257,6 +259,7 @@ struct AnalysisRaw {
     channel: Option<[f64; 2]>,
     diameter: Option<f64>,
     surface_z: Option<f64>,
+    interface_z: Option<f64>,
 }
 
 impl TryFrom<AnalysisRaw> for Analysis {
@@ -268,6 +271,7 @@ impl TryFrom<AnalysisRaw> for Analysis {
             ("channel", r.channel.is_some()),
             ("diameter", r.diameter.is_some()),
             ("surface_z", r.surface_z.is_some()),
+            ("interface_z", r.interface_z.is_some()),
         ];
         Ok(match r.kind {
             AnalysisKind::Hydrostatic => {
@@ -296,6 +300,20 @@ impl TryFrom<AnalysisRaw> for Analysis {
             AnalysisKind::OscillatingDroplet => {
                 only("kind = \"oscillating_droplet\"", &present, &["kind"])?;
                 Analysis::OscillatingDroplet {}
+            }
+            AnalysisKind::Stefan => {
+                let t = "kind = \"stefan\"";
+                only(t, &present, &["kind", "surface_z"])?;
+                Analysis::Stefan {
+                    surface_z: need(t, "surface_z", r.surface_z)?,
+                }
+            }
+            AnalysisKind::ContactTemperature => {
+                let t = "kind = \"contact_temperature\"";
+                only(t, &present, &["kind", "interface_z"])?;
+                Analysis::ContactTemperature {
+                    interface_z: need(t, "interface_z", r.interface_z)?,
+                }
             }
             AnalysisKind::Conduction1d => {
                 let t = "kind = \"conduction_1d\"";

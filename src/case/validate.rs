@@ -476,6 +476,43 @@ fn analysis(case: &Case) -> V {
             "an oscillating_droplet analysis needs materials[0].surface_tension > 0",
         )?;
     }
+    if let Some(Analysis::Stefan { surface_z }) = case.analysis {
+        if !surface_z.is_finite() {
+            bad(
+                "analysis.surface_z",
+                format!("expected a finite z in m, got {surface_z}"),
+            )?;
+        }
+        let held = case.walls.first().and_then(|w| w.temperature());
+        if held.is_none() || case.materials[0].file.is_none() {
+            bad(
+                "analysis.kind",
+                "a stefan analysis needs walls[0] with a temperature and materials[0] from \
+                 a material file (liquidus, latent heat)",
+            )?;
+        }
+    }
+    if let Some(Analysis::ContactTemperature { interface_z }) = case.analysis {
+        if !interface_z.is_finite() {
+            bad(
+                "analysis.interface_z",
+                format!("expected a finite z in m, got {interface_z}"),
+            )?;
+        }
+        let constant = |k: usize| {
+            case.fluid
+                .get(k)
+                .and_then(|b| case.material(b.material()))
+                .is_some_and(|m| m.specific_heat.is_some())
+        };
+        if !(constant(0) && constant(1)) {
+            bad(
+                "analysis.kind",
+                "a contact_temperature analysis needs fluid[0] and fluid[1] of materials \
+                 with constant properties (specific_heat and conductivity)",
+            )?;
+        }
+    }
     if let Some(Analysis::Conduction1d { channel: [lo, hi] }) = case.analysis {
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
             bad(

@@ -4,6 +4,9 @@ use crate::case::{Case, FluidBody, Wall};
 use splat_solver::pipeline::Solver;
 use splat_solver::state::Phase;
 
+mod thermal;
+pub use thermal::{Conduction1d, ContactTemperature, Stefan};
+
 /// Geometry of a hydrostatic column: floor height [m] and base area [m^2], from the case's
 /// first box wall (the column fills its base), else from the fluid bodies' bounding box.
 #[derive(Clone, Copy, Debug)]
@@ -297,71 +300,4 @@ pub fn spread_factor(solver: &Solver, surface: f64, diameter: f64) -> f64 {
     cells.dedup();
     let area = cells.len() as f64 * s * s;
     (4.0 * area / std::f64::consts::PI).sqrt() / diameter
-}
-
-/// A slab between two walls held at T1 (z = z1) and T2 (z = z2), initially at T0, with
-/// constant diffusivity alpha = lambda / (rho c): the Fourier-series solution
-/// T = T1 + (T2 - T1) xi + sum_n B_n sin(n pi xi) exp(-(n pi)^2 alpha t / L^2), xi = (z - z1)/L,
-/// B_n = 2 / (n pi) ((T0 - T1)(1 - (-1)^n) + (T2 - T1)(-1)^n).
-#[derive(Clone, Debug)]
-pub struct Conduction1d {
-    /// Wall surfaces [m].
-    pub z: [f64; 2],
-    /// Wall temperatures [K].
-    pub t_wall: [f64; 2],
-    /// Initial temperature [K].
-    pub t0: f64,
-    /// Thermal diffusivity [m^2/s].
-    pub alpha: f64,
-}
-
-impl Conduction1d {
-    /// The set-up of a `conduction_1d` case (None for other analyses).
-    pub fn of(case: &Case) -> Option<Self> {
-        let Some(crate::case::Analysis::Conduction1d { channel }) = case.analysis else {
-            return None;
-        };
-        let m = &case.materials[0];
-        Some(Self {
-            z: channel,
-            t_wall: [case.walls[0].temperature()?, case.walls[1].temperature()?],
-            t0: case.fluid[0].temperature(),
-            alpha: m.conductivity? / (m.density * m.specific_heat?),
-        })
-    }
-
-    /// The exact temperature at height z and time t [K].
-    pub fn exact(&self, z: f64, t: f64) -> f64 {
-        let l = self.z[1] - self.z[0];
-        let xi = (z - self.z[0]) / l;
-        let [t1, t2] = self.t_wall;
-        let mut temp = t1 + (t2 - t1) * xi;
-        let pi = std::f64::consts::PI;
-        for n in 1..=10_000u32 {
-            let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-            let nf = n as f64;
-            let b = 2.0 / (nf * pi) * ((self.t0 - t1) * (1.0 - sign) + (t2 - t1) * sign);
-            let decay = (-(nf * pi).powi(2) * self.alpha * t / (l * l)).exp();
-            temp += b * (nf * pi * xi).sin() * decay;
-            if decay < 1e-17 {
-                break;
-            }
-        }
-        temp
-    }
-
-    /// Relative L2 error of the particle temperatures against [`Conduction1d::exact`] at the
-    /// solver's time, relative to the change from the initial temperature:
-    /// sqrt(sum (T_i - T_exact)^2 / sum (T_exact - T0)^2).
-    pub fn error(&self, solver: &Solver) -> f64 {
-        let p = &solver.particles;
-        let t = solver.time();
-        let (mut num, mut den) = (0.0, 0.0);
-        for i in 0..p.len() {
-            let e = self.exact(p.x[i].z, t);
-            num += (p.temperature[i] - e).powi(2);
-            den += (e - self.t0).powi(2);
-        }
-        (num / den).sqrt()
-    }
 }
