@@ -73,7 +73,16 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             "temperature_max",
         ]);
     }
-    let enthalpy_0 = solver.particles.total_enthalpy();
+    let enthalpy_0 = total_enthalpy(&solver);
+    let substrate = solver.substrate.is_some();
+    if substrate {
+        header.push("substrate_temperature_max");
+    }
+    let mut substrate_t_max: f64 = 0.0;
+    let substrate_dir = opts.out.join("substrate");
+    if substrate && opts.frames {
+        std::fs::create_dir_all(&substrate_dir).map_err(|e| RunError::io(&substrate_dir, e))?;
+    }
     let mut wall_heat = 0.0;
     let conduction = analysis::Conduction1d::of(case);
     let stefan = analysis::Stefan::of(case);
@@ -136,10 +145,18 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 row.extend([
                     last.mean_heat_substeps(),
                     wall_heat,
-                    solver.particles.total_enthalpy(),
+                    total_enthalpy(&solver),
                     temp.iter().copied().fold(f64::INFINITY, f64::min),
                     temp.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                 ]);
+            }
+            if let Some(sub) = &solver.substrate {
+                let t_max = (0..sub.substrate.len())
+                    .filter(|&k| sub.conducts(k))
+                    .map(|k| sub.temperature[k])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                substrate_t_max = substrate_t_max.max(t_max);
+                row.push(t_max);
             }
             match case.analysis {
                 Some(Analysis::Conduction1d { .. }) => {
@@ -189,6 +206,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             if opts.frames {
                 let name = format!("{frame:05}.vtu");
                 write_frame(&solver, &frames_dir.join(&name), heat)?;
+                if substrate {
+                    write_substrate(&solver, &substrate_dir.join(&name))?;
+                }
                 pvd.push(PvdEntry {
                     time: t,
                     file: format!("frames/{name}"),
@@ -224,7 +244,11 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let nf = solver.particles.len();
     metrics.insert("particles".into(), (nf + solver.boundary.len()) as f64);
     metrics.insert("fluid_particles".into(), nf as f64);
-    metrics.insert("boundary_particles".into(), solver.boundary.len() as f64);
+    let substrate_count = solver.substrate.as_ref().map_or(0, |s| s.count());
+    metrics.insert(
+        "boundary_particles".into(),
+        (solver.boundary.len() - substrate_count) as f64,
+    );
     metrics.insert("steps".into(), solver.steps() as f64);
     metrics.insert("sim_time".into(), solver.time());
     metrics.insert("max_density_error".into(), max_density_error);
@@ -235,11 +259,15 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     );
     metrics.insert("unconverged_steps".into(), run_stats.unconverged as f64);
     metrics.insert("dt_clamped_steps".into(), run_stats.clamped as f64);
+    if let Some(sub) = &solver.substrate {
+        metrics.insert("substrate_particles".into(), sub.count() as f64);
+        metrics.insert("substrate_temperature_max".into(), substrate_t_max);
+    }
     if heat {
         metrics.insert("heat_substeps_mean".into(), run_stats.mean_heat_substeps());
         metrics.insert("wall_heat".into(), wall_heat);
         // Energy account: enthalpy now plus heat given to held walls against the start.
-        let balance = solver.particles.total_enthalpy() + wall_heat - enthalpy_0;
+        let balance = total_enthalpy(&solver) + wall_heat - enthalpy_0;
         metrics.insert(
             "enthalpy_balance_error".into(),
             (balance / enthalpy_0).abs(),
@@ -334,6 +362,17 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if opts.frames {
         let p = opts.out.join("frames.pvd");
         write_pvd(&p, &pvd).map_err(|e| RunError::io(&p, e))?;
+        if substrate {
+            let entries: Vec<PvdEntry> = pvd
+                .iter()
+                .map(|e| PvdEntry {
+                    time: e.time,
+                    file: e.file.replacen("frames/", "substrate/", 1),
+                })
+                .collect();
+            let p = opts.out.join("substrate.pvd");
+            write_pvd(&p, &entries).map_err(|e| RunError::io(&p, e))?;
+        }
     }
     metrics.insert("wall_seconds".into(), wall.elapsed().as_secs_f64());
     let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise") + "\n";
@@ -478,6 +517,42 @@ fn write_frame(solver: &Solver, path: &Path, heat: bool) -> Result<(), RunError>
         });
     }
     write_vtu(path, &p.x, &fields).map_err(|e| RunError::io(path, e))
+}
+
+/// Enthalpy of the fluid and of every substrate particle [J].
+fn total_enthalpy(solver: &Solver) -> f64 {
+    solver.particles.total_enthalpy()
+        + solver
+            .substrate
+            .as_ref()
+            .map_or(0.0, |s| s.total_enthalpy())
+}
+
+/// The substrate particles with their temperature and enthalpy.
+fn write_substrate(solver: &Solver, path: &Path) -> Result<(), RunError> {
+    let Some(s) = &solver.substrate else {
+        return Ok(());
+    };
+    let keep: Vec<usize> = (0..s.substrate.len()).filter(|&k| s.conducts(k)).collect();
+    let x: Vec<_> = keep.iter().map(|&k| solver.boundary.x()[k]).collect();
+    let t: Vec<f64> = keep.iter().map(|&k| s.temperature[k]).collect();
+    let h: Vec<f64> = keep.iter().map(|&k| s.enthalpy[k]).collect();
+    let held: Vec<u8> = keep.iter().map(|&k| s.held[k] as u8).collect();
+    let fields = [
+        Field {
+            name: "temperature",
+            data: FieldData::F64(&t),
+        },
+        Field {
+            name: "enthalpy",
+            data: FieldData::F64(&h),
+        },
+        Field {
+            name: "held",
+            data: FieldData::U8(&held),
+        },
+    ];
+    write_vtu(path, &x, &fields).map_err(|e| RunError::io(path, e))
 }
 
 fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunError> {

@@ -1,6 +1,6 @@
 //! Builds a solver from a case at a level: fluid lattices, wall samplings, parameters.
 
-use crate::case::{BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
+use crate::case::{Bottom, BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
 use crate::material::heat_material;
 use splat_solver::Vec3;
 use splat_solver::domain::Domain;
@@ -16,6 +16,7 @@ use splat_solver::model::xsph_monaghan1989::Xsph;
 use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
 use splat_solver::sampling::{self, HeightField};
 use splat_solver::state::ParticleSet;
+use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
 
 /// Estimated peak bytes per fluid particle (state, neighbour lists of ~30 pairs, grid,
 /// scratch): `splat bench` measures 990 B at n = 45 over 400 steps, 1,069 B with dt 4e-3.
@@ -23,6 +24,10 @@ pub const BYTES_PER_FLUID: usize = 1100;
 /// Estimated peak bytes per wall particle: 140 B while the wall grid is built (`splat bench
 /// --n 22`: 233k wall and 10,648 fluid particles), 55 B during the run.
 pub const BYTES_PER_WALL: usize = 140;
+/// Estimated peak bytes per substrate particle: a wall particle's plus the thermal state
+/// and static half lists of `SubstrateHeat` (about 13 pairs of 8 B) and the heat stage's
+/// scratch; to be measured by the substrate benchmark.
+pub const BYTES_PER_SUBSTRATE: usize = 320;
 
 fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
@@ -97,6 +102,13 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
         };
         walls.push(k as u16, sample, akinci);
     }
+    // Substrates follow the walls: wall index walls.len() + j.
+    for (j, sub) in case.substrates.iter().enumerate() {
+        let x = sampling::block(v3(sub.min), v3(sub.max), s);
+        let volume = vec![vol; x.len()];
+        let sample = sampling::WallSample { x, volume };
+        walls.push((case.walls.len() + j) as u16, sample, false);
+    }
     Ok(Particles { fluid, walls })
 }
 
@@ -150,6 +162,8 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
         };
         let mut visc = Weiler2018::new(mu, cg);
         visc.no_slip_walls = case.walls.iter().map(|w| w.no_slip()).collect();
+        visc.no_slip_walls
+            .extend(case.substrates.iter().map(|s| s.no_slip));
         solver.add_stage(Box::new(visc));
     }
     let sigma: Vec<f64> = case.materials.iter().map(|m| m.surface_tension).collect();
@@ -175,8 +189,24 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
         if case.walls.iter().any(|w| w.temperature().is_some()) {
             let b = &solver.boundary;
             heat.wall_geometry = (0..b.len())
-                .map(|k| wall_point(&case.walls[b.wall[k] as usize], b.x()[k]))
+                .map(|k| match case.walls.get(b.wall[k] as usize) {
+                    Some(w) => wall_point(w, b.x()[k]),
+                    None => WallPoint {
+                        normal: Vec3::z(),
+                        depth: 0.0,
+                    },
+                })
                 .collect();
+        }
+        if !case.substrates.is_empty() {
+            let mut sub = SubstrateHeat::build(
+                &solver.boundary,
+                &substrate_specs(case, level)?,
+                solver.kernel(),
+                solver.domain(),
+            );
+            heat.init_substrate_enthalpy(&mut sub);
+            solver.substrate = Some(sub);
         }
         solver.add_stage(Box::new(heat));
     }
@@ -234,8 +264,41 @@ fn wall_point(wall: &Wall, x: Vec3) -> WallPoint {
 /// The conduction stage, if the case's materials have thermal properties.
 pub fn heat_stage(case: &Case) -> Option<Brookshaw1985> {
     let materials: Option<Vec<_>> = case.materials.iter().map(heat_material).collect();
-    let walls = case.walls.iter().map(|w| w.temperature()).collect();
+    let walls = case
+        .walls
+        .iter()
+        .map(|w| w.temperature())
+        .chain(case.substrates.iter().map(|_| None))
+        .collect();
     Some(Brookshaw1985::new(materials?, walls))
+}
+
+/// The solver's view of the case's substrates at `level`.
+fn substrate_specs(
+    case: &Case,
+    level: Level,
+) -> Result<Vec<SubstrateSpec>, crate::case::CaseError> {
+    let s = 2.0 * case.particle_radius(level)?;
+    Ok(case
+        .substrates
+        .iter()
+        .enumerate()
+        .map(|(j, sub)| {
+            let m = case
+                .materials
+                .iter()
+                .position(|m| m.name == sub.material)
+                .unwrap_or(0);
+            SubstrateSpec {
+                wall: (case.walls.len() + j) as u16,
+                material: m as u16,
+                density: case.materials[m].density,
+                temperature: sub.temperature,
+                held_below: (sub.bottom == Bottom::Held).then_some(sub.min[2] + s),
+                contact_conductance: sub.contact_conductance,
+            }
+        })
+        .collect())
 }
 
 /// Counts and estimates that `splat check` prints.
@@ -257,7 +320,14 @@ pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::Case
     let r = case.particle_radius(level)?;
     let parts = sample(case, level)?;
     let nf = parts.fluid.len();
-    let nb = parts.walls.x.len();
+    let first_substrate = case.walls.len() as u16;
+    let ns = parts
+        .walls
+        .wall
+        .iter()
+        .filter(|&&w| w >= first_substrate)
+        .count();
+    let nb = parts.walls.x.len() - ns;
     // Speed scale: the fastest initial velocity or free fall over the domain height.
     let v0 = case
         .fluid
@@ -281,11 +351,13 @@ pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::Case
         case: case.name.clone(),
         level: level.to_string(),
         particle_radius: r,
-        particles: nf + nb,
+        particles: nf + nb + ns,
         fluid_particles: nf,
         boundary_particles: nb,
-        substrate_particles: 0,
+        substrate_particles: ns,
         estimated_steps: (case.end_time / dt).ceil() as u64,
-        estimated_memory_bytes: nf * BYTES_PER_FLUID + nb * BYTES_PER_WALL,
+        estimated_memory_bytes: nf * BYTES_PER_FLUID
+            + nb * BYTES_PER_WALL
+            + ns * BYTES_PER_SUBSTRATE,
     })
 }

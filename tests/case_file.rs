@@ -800,3 +800,43 @@ fn material_files_load_resolve_and_reject() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Issue 4: `[[substrates]]` parse with their defaults; a substrate of a material without
+/// thermal properties, a thin one, or a bad bottom are rejected naming the field.
+#[test]
+fn substrates_parse_and_validate() {
+    let thermal = MINIMAL.replacen(
+        "density = 1000.0",
+        "density = 1000.0\nspecific_heat = 4180.0\nconductivity = 0.6",
+        1,
+    );
+    let with = |extra: &str| {
+        format!(
+            "{thermal}\n[[substrates]]\nmaterial = \"water\"\nmin = [0, 0, -0.1]\nmax = [1, 1, 0]\n{extra}"
+        )
+    };
+    let case = parse(&with("")).unwrap();
+    let s = &case.substrates[0];
+    assert_eq!(s.temperature, 300.0);
+    assert_eq!(s.bottom, splat::case::Bottom::Held);
+    assert_eq!(s.contact_conductance, None);
+    let case = parse(&with(
+        "bottom = \"adiabatic\"\ncontact_conductance = 1e7\ntemperature = 900.0",
+    ))
+    .unwrap();
+    assert_eq!(case.substrates[0].bottom, splat::case::Bottom::Adiabatic);
+    assert_eq!(case.substrates[0].contact_conductance, Some(1e7));
+    assert_fails(&with("bottom = \"open\""), "substrates");
+    assert_fails(&with("temperature = -3.0"), "substrates[0].temperature");
+    assert_fails(
+        &with("contact_conductance = 0.0"),
+        "substrates[0].contact_conductance",
+    );
+    assert_fails(&with("colour = 1"), "substrates");
+    let thin = with("").replace("min = [0, 0, -0.1]", "min = [0, 0, -0.01]");
+    assert_fails(&thin, "substrates[0].max");
+    let cold = format!(
+        "{MINIMAL}\n[[substrates]]\nmaterial = \"water\"\nmin = [0, 0, -0.1]\nmax = [1, 1, 0]\n"
+    );
+    assert_fails(&cold, "substrates[0].material");
+}

@@ -209,18 +209,25 @@ pub struct ContactTemperature {
 }
 
 impl ContactTemperature {
-    /// The set-up of a `contact_temperature` case (constant properties).
+    /// The set-up of a `contact_temperature` case (constant properties): below is
+    /// `substrates[0]` if the case has one, else `fluid[0]`; above is the next fluid body.
     pub fn of(case: &Case) -> Option<Self> {
         let Some(Analysis::ContactTemperature { interface_z }) = case.analysis else {
             return None;
         };
-        let side = |k: usize| -> Option<(f64, f64, f64)> {
-            let body = case.fluid.get(k)?;
-            let m = case.material(body.material())?;
+        let side = |material: &str, t: f64| -> Option<(f64, f64, f64)> {
+            let m = case.material(material)?;
             let (c, l) = (m.specific_heat?, m.conductivity?);
-            Some((body.temperature(), l, (l * m.density * c).sqrt()))
+            Some((t, l, (l * m.density * c).sqrt()))
         };
-        let ((ta, la, ea), (tb, lb, eb)) = (side(0)?, side(1)?);
+        let body = |k: usize| {
+            let b = case.fluid.get(k)?;
+            side(b.material(), b.temperature())
+        };
+        let ((ta, la, ea), (tb, lb, eb)) = match case.substrates.first() {
+            Some(sub) => (side(&sub.material, sub.temperature)?, body(0)?),
+            None => (body(0)?, body(1)?),
+        };
         Some(Self {
             interface: interface_z,
             lambda: [la, lb],
@@ -229,15 +236,25 @@ impl ContactTemperature {
         })
     }
 
-    /// The particles' interface temperature [K].
+    /// The particles' interface temperature [K] (fluid and substrate particles alike).
     pub fn measured(&self, solver: &Solver) -> f64 {
         let s = 2.0 * solver.params().particle_radius;
         let p = &solver.particles;
+        let mut points: Vec<(f64, f64)> =
+            (0..p.len()).map(|i| (p.x[i].z, p.temperature[i])).collect();
+        if let Some(sub) = &solver.substrate {
+            let bx = solver.boundary.x();
+            points.extend(
+                (0..sub.substrate.len())
+                    .filter(|&k| sub.conducts(k))
+                    .map(|k| (bx[k].z, sub.temperature[k])),
+            );
+        }
         let mean = |lo: f64, hi: f64| {
             let (mut sum, mut n) = (0.0, 0usize);
-            for i in 0..p.len() {
-                if p.x[i].z >= lo && p.x[i].z < hi {
-                    sum += p.temperature[i];
+            for &(z, t) in &points {
+                if z >= lo && z < hi {
+                    sum += t;
                     n += 1;
                 }
             }

@@ -12,8 +12,8 @@ mod validate;
 use std::path::{Path, PathBuf};
 
 pub use schema::{
-    Analysis, BoundaryVolume, Case, Domain, FluidBody, KernelChoice, Level, LevelSpec, Levels,
-    Material, ParseLevelError, Physics, SolverSpec, Vec3, Wall,
+    Analysis, Bottom, BoundaryVolume, Case, Domain, FluidBody, KernelChoice, Level, LevelSpec,
+    Levels, Material, ParseLevelError, Physics, SolverSpec, Substrate, Vec3, Wall,
 };
 
 /// Why a case file could not be loaded.

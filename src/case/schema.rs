@@ -46,6 +46,9 @@ pub struct Case {
     /// Boundary walls. Optional, any number.
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// Discretized substrates: static particles that conduct heat. Optional, any number.
+    #[serde(default)]
+    pub substrates: Vec<Substrate>,
     /// Analysis performed on the run. Optional.
     #[serde(default)]
     pub analysis: Option<Analysis>,
@@ -486,6 +489,51 @@ impl Wall {
             Wall::HeightField { layers, .. } => *layers,
         }
     }
+}
+
+/// What holds a substrate's bottom layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bottom {
+    /// The bottom layer stays at the initial temperature.
+    Held,
+    /// No heat leaves through the bottom.
+    Adiabatic,
+}
+
+/// A discretized substrate (`[[substrates]]`): an axis-aligned box of static particles of a
+/// conducting material. The fluid sees them as a wall (pressure, viscosity, adhesion); heat
+/// conducts among them and with the fluid.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Substrate {
+    /// Name of a `[[materials]]` entry with thermal properties. Required.
+    pub material: String,
+    /// Lower corner in m (its z is the bottom). Required; finite.
+    pub min: Vec3,
+    /// Upper corner in m (its z is the top surface). Required; > `min` per axis, every side
+    /// at least 2 lattice spacings (4 particle radii) at every level.
+    pub max: Vec3,
+    /// Initial temperature in K. Default 300; finite, > 0.
+    #[serde(default = "default_temperature")]
+    pub temperature: f64,
+    /// The bottom layer: `"held"` at `temperature` or `"adiabatic"`. Default `"held"`.
+    #[serde(default = "default_bottom")]
+    pub bottom: Bottom,
+    /// Thermal contact conductance with the fluid in W/(m^2 K), in series with the
+    /// materials' conduction. Default none (perfect contact); finite, > 0.
+    #[serde(default)]
+    pub contact_conductance: Option<f64>,
+    /// Viscous no-slip coupling with the fluid. Default false (free slip).
+    #[serde(default)]
+    pub no_slip: bool,
+}
+
+fn default_temperature() -> f64 {
+    300.0
+}
+fn default_bottom() -> Bottom {
+    Bottom::Held
 }
 
 /// Analysis of a run (`[analysis]`, tagged by `kind`).

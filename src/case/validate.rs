@@ -127,6 +127,7 @@ pub(super) fn validate(case: &mut Case) -> V {
     for (i, wall) in case.walls.iter_mut().enumerate() {
         self::wall(&format!("walls[{i}]"), wall)?;
     }
+    substrates(case)?;
     analysis(case)
 }
 
@@ -427,6 +428,54 @@ fn wall(p: &str, wall: &mut Wall) -> V {
     }
 }
 
+fn substrates(case: &Case) -> V {
+    for (i, sub) in case.substrates.iter().enumerate() {
+        let p = format!("substrates[{i}]");
+        match case.material(&sub.material) {
+            None => bad(
+                format!("{p}.material"),
+                format!("unknown material {:?}", sub.material),
+            )?,
+            Some(m) if !m.has_thermal() => bad(
+                format!("{p}.material"),
+                format!(
+                    "material {:?} has no thermal properties (specific_heat and \
+                     conductivity, or file)",
+                    sub.material
+                ),
+            )?,
+            Some(_) => {}
+        }
+        corners(&p, &sub.min, &sub.max)?;
+        let t = sub.temperature;
+        if !(t.is_finite() && t > 0.0) {
+            bad(
+                format!("{p}.temperature"),
+                format!("expected a temperature in K > 0, got {t}"),
+            )?;
+        }
+        if let Some(hc) = sub.contact_conductance {
+            positive(&format!("{p}.contact_conductance"), hc)?;
+        }
+        let side = (0..3)
+            .map(|a| sub.max[a] - sub.min[a])
+            .fold(f64::INFINITY, f64::min);
+        for (level, spec) in case.levels.iter() {
+            if side < 4.0 * spec.particle_radius {
+                bad(
+                    format!("{p}.max"),
+                    format!(
+                        "smallest side {side} m is below 2 lattice spacings ({} m) at level \
+                         {level}",
+                        4.0 * spec.particle_radius
+                    ),
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `v` scaled to unit length; rejects zero and non-finite vectors.
 fn unit(field: &str, v: &Vec3) -> Result<Vec3, Bad> {
     finite_all(field, v)?;
@@ -499,17 +548,21 @@ fn analysis(case: &Case) -> V {
                 format!("expected a finite z in m, got {interface_z}"),
             )?;
         }
-        let constant = |k: usize| {
-            case.fluid
-                .get(k)
-                .and_then(|b| case.material(b.material()))
+        let constant = |name: Option<&str>| {
+            name.and_then(|n| case.material(n))
                 .is_some_and(|m| m.specific_heat.is_some())
         };
-        if !(constant(0) && constant(1)) {
+        let fluid = |k: usize| case.fluid.get(k).map(|b| b.material());
+        let below = match case.substrates.first() {
+            Some(s) => Some(s.material.as_str()),
+            None => fluid(1),
+        };
+        if !(constant(fluid(0)) && constant(below)) {
             bad(
                 "analysis.kind",
-                "a contact_temperature analysis needs fluid[0] and fluid[1] of materials \
-                 with constant properties (specific_heat and conductivity)",
+                "a contact_temperature analysis needs two bodies of constant-property \
+                 materials (specific_heat and conductivity): substrates[0] and fluid[0], \
+                 or fluid[0] and fluid[1]",
             )?;
         }
     }

@@ -15,6 +15,7 @@ pub mod pipeline;
 pub mod sampling;
 pub mod stage;
 pub mod state;
+pub mod substrate;
 pub mod table;
 
 /// 3-vector of f64 used for every position, velocity and acceleration.

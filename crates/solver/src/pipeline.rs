@@ -151,6 +151,8 @@ pub struct Solver {
     pub particles: ParticleSet,
     /// Static walls.
     pub boundary: BoundarySet,
+    /// Thermal state of the wall particles that are discretized substrates (heat cases).
+    pub substrate: Option<crate::substrate::SubstrateHeat>,
     neighbours: Neighbours,
     stages: Vec<Box<dyn Stage>>,
     scratch: dfsph::Scratch,
@@ -183,6 +185,7 @@ impl Solver {
             spec,
             particles,
             boundary,
+            substrate: None,
             neighbours: Neighbours::default(),
             stages: Vec::new(),
             scratch: dfsph::Scratch::default(),
@@ -452,6 +455,7 @@ impl Solver {
                 particles: &mut self.particles,
                 accel: &mut self.accel,
                 boundary: &self.boundary,
+                substrate: self.substrate.as_mut(),
                 neighbours: &self.neighbours,
                 kernel: &self.kernel,
                 domain: &self.domain,

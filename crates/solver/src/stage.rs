@@ -29,6 +29,8 @@ pub struct StageContext<'a> {
     pub accel: &'a mut [Vec3],
     /// Static boundary particles.
     pub boundary: &'a BoundarySet,
+    /// Thermal state of the boundary particles that are substrates (heat stages write it).
+    pub substrate: Option<&'a mut crate::substrate::SubstrateHeat>,
     /// Neighbour lists of this step (positions they were built for are those at step start).
     pub neighbours: &'a Neighbours,
     /// The kernel.

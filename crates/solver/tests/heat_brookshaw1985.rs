@@ -24,6 +24,7 @@ fn run(solver: &Solver, stage: &mut Brookshaw1985, dt: f64, steps: usize) -> Vec
             particles: &mut p,
             accel: &mut accel,
             boundary: &solver.boundary,
+            substrate: None,
             neighbours: solver.neighbours(),
             kernel: solver.kernel(),
             domain: solver.domain(),
@@ -175,6 +176,128 @@ proptest! {
         for &tk in &t {
             let back = inverse.eval(table.eval(tk));
             prop_assert!(((back - tk) / tk).abs() < 1e-9, "{tk} -> {back}");
+        }
+    }
+}
+
+/// A substrate block alone (no fluid), hot above and cold below: its static half lists hold
+/// each pair once (13 per interior particle on the lattice), interior gamma is below 1 and
+/// surface gamma 1; adiabatic, it conserves enthalpy to 1e-10 and equalises; with a held
+/// bottom, the enthalpy it loses equals the heat the held layer took (`wall_heat`).
+#[test]
+fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
+    use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
+    let s = 2.0 * R;
+    let l = 8.0 * s;
+    let x = sampling::block(Vec3::zeros(), Vec3::repeat(l), s);
+    let n = x.len();
+    let mut walls = WallParticles::default();
+    walls.push(
+        0,
+        sampling::WallSample {
+            volume: vec![s * s * s; n],
+            x,
+        },
+        false,
+    );
+    let domain = Domain {
+        min: Vec3::repeat(-0.1),
+        max: Vec3::repeat(0.2),
+        periodic: [false; 3],
+    };
+    let solver = Solver::new(
+        common::params(R, Vec3::zeros()),
+        domain,
+        ParticleSet::default(),
+        walls,
+    )
+    .unwrap();
+    let (c, lambda, rho) = (500.0, 20.0, 7850.0);
+    for held in [None, Some(0.5 * s + 1e-9)] {
+        let spec = SubstrateSpec {
+            wall: 0,
+            material: 0,
+            density: rho,
+            temperature: 300.0,
+            held_below: held,
+            contact_conductance: None,
+        };
+        let mut sub =
+            SubstrateHeat::build(&solver.boundary, &[spec], solver.kernel(), solver.domain());
+        assert_eq!(sub.count(), n);
+        let interior = (0..n)
+            .filter(|&k| {
+                let p = solver.boundary.x()[k];
+                (0..3).all(|a| p[a] > 2.0 * s && p[a] < l - 2.0 * s)
+            })
+            .collect::<Vec<_>>();
+        // Every interior particle has 26 partners, each pair stored once: 13 on average.
+        let total: usize = (0..n)
+            .map(|k| (sub.offsets[k + 1] - sub.offsets[k]) as usize)
+            .sum();
+        let full: usize = (0..n)
+            .map(|k| {
+                let p = solver.boundary.x()[k];
+                (0..n)
+                    .filter(|&j| j != k && (solver.boundary.x()[j] - p).norm() < 4.0 * R - 1e-12)
+                    .count()
+            })
+            .sum();
+        assert_eq!(2 * total, full);
+        for &k in &interior {
+            assert!(
+                sub.gamma[k] < 1.0 && sub.gamma[k] > 0.95,
+                "gamma {}",
+                sub.gamma[k]
+            );
+        }
+        assert!((0..n).any(|k| sub.gamma[k] == 1.0));
+        for k in 0..n {
+            if solver.boundary.x()[k].z > 0.5 * l {
+                sub.temperature[k] = 900.0;
+            }
+        }
+        let mut stage = Brookshaw1985::new(vec![constant(c, lambda)], vec![None]);
+        stage.init_substrate_enthalpy(&mut sub);
+        let h0 = sub.total_enthalpy();
+        let spread = |s: &SubstrateHeat| {
+            let m = s.temperature.iter().sum::<f64>() / n as f64;
+            s.temperature.iter().map(|t| (t - m).powi(2)).sum::<f64>()
+        };
+        let s0 = spread(&sub);
+        let mut p = ParticleSet::default();
+        let mut accel = Vec::new();
+        for _ in 0..5 {
+            let mut ctx = StageContext {
+                particles: &mut p,
+                accel: &mut accel,
+                boundary: &solver.boundary,
+                substrate: Some(&mut sub),
+                neighbours: solver.neighbours(),
+                kernel: solver.kernel(),
+                domain: solver.domain(),
+                dt: 100.0,
+                time: 0.0,
+            };
+            stage.apply(&mut ctx).unwrap();
+        }
+        let h1 = sub.total_enthalpy();
+        assert!(spread(&sub) < 0.5 * s0, "the block equalises");
+        match held {
+            None => {
+                assert!(((h1 - h0) / h0).abs() < 1e-10, "enthalpy {h0} -> {h1}");
+                assert_eq!(stage.wall_heat, 0.0);
+            }
+            Some(_) => {
+                assert!(stage.wall_heat > 0.0);
+                let balance = (h1 + stage.wall_heat - h0) / h0;
+                assert!(balance.abs() < 1e-10, "balance {balance}");
+                assert!(
+                    (0..n)
+                        .filter(|&k| sub.held[k])
+                        .all(|k| sub.temperature[k] == 300.0)
+                );
+            }
         }
     }
 }

@@ -136,6 +136,7 @@ fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64) {
         particles: &mut particles,
         accel: &mut accel,
         boundary,
+        substrate: None,
         neighbours: nb,
         kernel: &kernel,
         domain: &domain,

@@ -63,6 +63,7 @@ pub fn apply_stage(
         particles: &mut particles,
         accel: &mut accel,
         boundary: &solver.boundary,
+        substrate: None,
         neighbours: solver.neighbours(),
         kernel: solver.kernel(),
         domain: solver.domain(),

@@ -36,6 +36,7 @@
 
 use crate::par;
 use crate::stage::{Slot, Stage, StageContext, StageReport};
+use crate::substrate::SubstrateHeat;
 use crate::table::Table;
 
 /// Fraction of the monotonicity bound 1 / max D_i used as the substep.
@@ -94,6 +95,8 @@ pub struct Brookshaw1985 {
     q: Vec<f64>,
     lambda: Vec<f64>,
     gamma: Vec<f64>,
+    q_sub: Vec<f64>,
+    lambda_sub: Vec<f64>,
 }
 
 impl Brookshaw1985 {
@@ -108,6 +111,8 @@ impl Brookshaw1985 {
             q: Vec::new(),
             lambda: Vec::new(),
             gamma: Vec::new(),
+            q_sub: Vec::new(),
+            lambda_sub: Vec::new(),
         }
     }
 
@@ -117,6 +122,17 @@ impl Brookshaw1985 {
             p.enthalpy[i] = self.materials[p.material[i] as usize]
                 .enthalpy
                 .eval(p.temperature[i]);
+        }
+    }
+
+    /// Sets every substrate particle's enthalpy from its temperature.
+    pub fn init_substrate_enthalpy(&self, s: &mut SubstrateHeat) {
+        for k in 0..s.substrate.len() {
+            if s.conducts(k) {
+                s.enthalpy[k] = self.materials[s.material[k] as usize]
+                    .enthalpy
+                    .eval(s.temperature[k]);
+            }
         }
     }
 }
@@ -132,6 +148,7 @@ impl Stage for Brookshaw1985 {
 
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &mut *ctx.particles;
+        let mut sub = ctx.substrate.as_deref_mut();
         let nb = ctx.neighbours;
         let (bvol, bwall) = (&ctx.boundary.volume, &ctx.boundary.wall);
         let mats = &self.materials;
@@ -150,10 +167,16 @@ impl Stage for Brookshaw1985 {
             }
         };
         let n = p.len();
+        let nbnd = ctx.boundary.len();
         self.q.resize(n, 0.0);
         self.lambda.resize(n, 0.0);
         self.gamma.resize(n, 1.0);
+        if sub.is_some() {
+            self.q_sub.resize(nbnd, 0.0);
+            self.lambda_sub.resize(nbnd, 0.0);
+        }
         {
+            let conducts = |k: usize| sub.as_deref().is_some_and(|s| s.conducts(k));
             let (x, mass, rho) = (&p.x, &p.mass, &p.density);
             par::for_each(&mut self.gamma, |i, g| {
                 let (js, gs) = nb.fluid.of(i);
@@ -165,7 +188,7 @@ impl Stage for Brookshaw1985 {
                 let (ks, gs) = nb.boundary.of(i);
                 for (&k, &gf) in ks.iter().zip(gs) {
                     let k = k as usize;
-                    if walls[bwall[k] as usize].is_some() {
+                    if walls[bwall[k] as usize].is_some() || conducts(k) {
                         trace += bvol[k] * domain.delta(&x[i], &bx[k]).norm_squared() * gf;
                     }
                 }
@@ -176,7 +199,6 @@ impl Stage for Brookshaw1985 {
                 };
             });
         }
-        let gamma = &self.gamma;
         let mut remaining = ctx.dt;
         let mut substeps = 0u32;
         let mut step_wall_heat = 0.0;
@@ -186,64 +208,133 @@ impl Stage for Brookshaw1985 {
                 par::for_each(&mut self.lambda, |i, l| {
                     *l = mats[mat[i] as usize].conductivity.eval(t[i]);
                 });
+                if let Some(s) = sub.as_deref() {
+                    par::for_each(&mut self.lambda_sub, |k, l| {
+                        *l = if s.conducts(k) {
+                            mats[s.material[k] as usize]
+                                .conductivity
+                                .eval(s.temperature[k])
+                        } else {
+                            0.0
+                        };
+                    });
+                }
             }
-            let lambda = &self.lambda;
+            let (lambda, lambda_sub, gamma) = (&self.lambda, &self.lambda_sub, &self.gamma);
+            let sref = sub.as_deref();
             let (t, mass, rho, x) = (&p.temperature, &p.mass, &p.density, &p.x);
             let vol = |i: usize| mass[i] / rho[i];
-            // Harmonic-mean conductance of a pair, with the pair's moment normalisation.
-            let conductance = |i: usize, j: usize| {
-                0.5 * (gamma[i] + gamma[j]) * (4.0 * lambda[i] * lambda[j])
-                    / (lambda[i] + lambda[j])
+            let harmonic = |a: f64, b: f64| 4.0 * a * b / (a + b);
+            // Harmonic-mean conductance of a fluid pair, with the moment normalisation.
+            let conductance =
+                |i: usize, j: usize| 0.5 * (gamma[i] + gamma[j]) * harmonic(lambda[i], lambda[j]);
+            // Fluid i with substrate particle k: (conductance [W/(m K)], partner T [K]),
+            // the contact conductance h_c in series over the pair distance.
+            let with_substrate = |s: &SubstrateHeat, i: usize, k: usize| -> (f64, f64) {
+                let mut kk = 0.5 * (gamma[i] + s.gamma[k]) * harmonic(lambda[i], lambda_sub[k]);
+                if let Some(hc) = s.contact[s.substrate[k] as usize] {
+                    let r = domain.delta(&x[i], &bx[k]).norm();
+                    kk /= 1.0 + kk / (hc * r);
+                }
+                (kk, s.temperature[k])
             };
-            // D_i [1/s] of the monotonicity bound.
-            let d_max = par::max(n, |i| {
+            // D_i [1/s] of the monotonicity bound, fluid and substrate.
+            let d_fluid = par::max(n, |i| {
                 let (js, gs) = nb.fluid.of(i);
-                let mut s = 0.0;
+                let mut d = 0.0;
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    let k = conductance(i, j);
-                    s -= vol(j) * k * gf;
+                    d -= vol(j) * conductance(i, j) * gf;
                 }
                 let (ks, gs) = nb.boundary.of(i);
                 for (&k, &gf) in ks.iter().zip(gs) {
                     let k = k as usize;
                     if walls[bwall[k] as usize].is_some() {
-                        s -= bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
+                        d -= bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
+                    } else if let Some(s) = sref.filter(|s| s.conducts(k)) {
+                        d -= bvol[k] * with_substrate(s, i, k).0 * gf;
                     }
                 }
                 let c = mats[p.material[i] as usize].enthalpy.slope(t[i]);
-                s / (rho[i] * c)
+                d / (rho[i] * c)
             });
+            let d_sub = sref.map_or(0.0, |s| {
+                par::max(nbnd, |k| {
+                    if !s.conducts(k) || s.held[k] {
+                        return 0.0;
+                    }
+                    let m = &mats[s.material[k] as usize];
+                    let rho_c = s.mass[k] / bvol[k] * m.enthalpy.slope(s.temperature[k]);
+                    s.full_support_sum * 2.0 * lambda_sub[k] / rho_c
+                })
+            });
+            let d_max = d_fluid.max(d_sub);
             let h = if d_max > 0.0 {
                 remaining.min(SUBSTEP_SAFETY / d_max)
             } else {
                 remaining
             };
-            // Heat into particle i this substep [J]; the wall part separately for the
-            // account (summed in a fixed order: deterministic).
+            // Heat into fluid particle i from substrate particle k this substep [J].
+            let fs_heat = |s: &SubstrateHeat, i: usize, k: usize, gf: f64| -> f64 {
+                let (kk, tk) = with_substrate(s, i, k);
+                (vol(i) * bvol[k]) * kk * (t[i] - tk) * gf * h
+            };
+            // Heat into each fluid particle this substep [J]; the held-wall part separately
+            // for the account (summed in a fixed order: deterministic).
             let wall_q = par::for_each_sum(&mut self.q, |i, q| {
                 let (js, gs) = nb.fluid.of(i);
                 let vi = vol(i);
                 let mut s = 0.0;
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    let k = conductance(i, j);
-                    s += (vi * vol(j)) * k * (t[i] - t[j]) * gf;
+                    s += (vi * vol(j)) * conductance(i, j) * (t[i] - t[j]) * gf;
                 }
                 let (ks, gs) = nb.boundary.of(i);
-                let mut w = 0.0;
+                let (mut w, mut from_substrate) = (0.0, 0.0);
                 for (&k, &gf) in ks.iter().zip(gs) {
                     let k = k as usize;
                     if let Some(tw) = walls[bwall[k] as usize] {
                         let dt = (t[i] - tw) * mirror(&x[i], k);
                         w += (vi * bvol[k]) * (2.0 * gamma[i] * lambda[i]) * dt * gf;
+                    } else if let Some(sb) = sref.filter(|sb| sb.conducts(k)) {
+                        from_substrate += fs_heat(sb, i, k, gf);
                     }
                 }
-                *q = (s + w) * h;
+                *q = (s + w) * h + from_substrate;
                 -w * h
             });
-            self.wall_heat += wall_q;
-            step_wall_heat += wall_q;
+            let mut held_q = 0.0;
+            if let Some(s) = sref {
+                // Substrate pairs (half lists) and the fluid's heat, scattered in a fixed
+                // order (serial: deterministic, and about 13 pairs per particle).
+                let q = &mut self.q_sub;
+                q.iter_mut().for_each(|v| *v = 0.0);
+                for k in 0..nbnd {
+                    if !s.conducts(k) {
+                        continue;
+                    }
+                    let range = s.offsets[k] as usize..s.offsets[k + 1] as usize;
+                    for &(l, coef) in &s.pairs[range] {
+                        let l = l as usize;
+                        let kk = harmonic(lambda_sub[k], lambda_sub[l]);
+                        let heat = coef as f64 * kk * (s.temperature[k] - s.temperature[l]) * h;
+                        q[k] += heat;
+                        q[l] -= heat;
+                    }
+                }
+                for i in 0..n {
+                    let (ks, gs) = nb.boundary.of(i);
+                    for (&k, &gf) in ks.iter().zip(gs) {
+                        let k = k as usize;
+                        if walls[bwall[k] as usize].is_none() && s.conducts(k) {
+                            q[k] -= fs_heat(s, i, k, gf);
+                        }
+                    }
+                }
+                held_q = (0..nbnd).filter(|&k| s.held[k]).map(|k| q[k]).sum();
+            }
+            self.wall_heat += wall_q + held_q;
+            step_wall_heat += wall_q + held_q;
             {
                 let q = &self.q;
                 let (mass, mat) = (&p.mass, &p.material);
@@ -252,6 +343,16 @@ impl Stage for Brookshaw1985 {
                 par::for_each(&mut p.temperature, |i, t| {
                     *t = mats[mat[i] as usize].temperature.eval(e[i]);
                 });
+            }
+            if let Some(s) = sub.as_deref_mut() {
+                let q = &self.q_sub;
+                for k in 0..nbnd {
+                    if s.conducts(k) && !s.held[k] {
+                        s.enthalpy[k] += q[k] / s.mass[k];
+                        s.temperature[k] =
+                            mats[s.material[k] as usize].temperature.eval(s.enthalpy[k]);
+                    }
+                }
             }
             remaining -= h;
             substeps += 1;
