@@ -78,6 +78,10 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if substrate {
         header.push("substrate_temperature_max");
     }
+    let solidification = case.physics.solidification;
+    if solidification {
+        header.push("solid_fraction");
+    }
     let mut substrate_t_max: f64 = 0.0;
     let substrate_dir = opts.out.join("substrate");
     if substrate && opts.frames {
@@ -157,6 +161,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     .fold(f64::NEG_INFINITY, f64::max);
                 substrate_t_max = substrate_t_max.max(t_max);
                 row.push(t_max);
+            }
+            if solidification {
+                row.push(analysis::solid_fraction(&solver));
             }
             match case.analysis {
                 Some(Analysis::Conduction1d { .. }) => {
@@ -259,6 +266,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     );
     metrics.insert("unconverged_steps".into(), run_stats.unconverged as f64);
     metrics.insert("dt_clamped_steps".into(), run_stats.clamped as f64);
+    if solidification {
+        metrics.insert("solid_fraction".into(), analysis::solid_fraction(&solver));
+    }
     if let Some(sub) = &solver.substrate {
         metrics.insert("substrate_particles".into(), sub.count() as f64);
         metrics.insert("substrate_temperature_max".into(), substrate_t_max);

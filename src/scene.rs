@@ -9,6 +9,7 @@ use splat_solver::linsolve::CgParams;
 use splat_solver::model::boundary::adami2012::Adami2012;
 use splat_solver::model::heat::brookshaw1985::{Brookshaw1985, WallPoint};
 use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
+use splat_solver::model::solidification::darcy_bobzin2023::{Darcy, MushyZone};
 use splat_solver::model::surface_tension::akinci2013::Akinci2013;
 use splat_solver::model::surface_tension::brackbill1992::Brackbill1992;
 use splat_solver::model::viscosity::weiler2018::Weiler2018;
@@ -186,6 +187,23 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
     }
     if let Some(mut heat) = heat_stage(case) {
         heat.init_enthalpy(&mut solver.particles);
+        if case.physics.solidification {
+            heat.solidus = Some(case.materials.iter().map(solidus).collect());
+            let zones = case
+                .materials
+                .iter()
+                .map(|m| {
+                    let ts = solidus(m)?;
+                    let file = m.loaded.as_ref()?;
+                    (m.darcy_constant > 0.0).then(|| MushyZone {
+                        solidus: ts,
+                        liquidus: file.liquidus,
+                        rate: m.viscosity / m.density * m.darcy_constant,
+                    })
+                })
+                .collect();
+            solver.add_stage(Box::new(Darcy { zones }));
+        }
         if case.walls.iter().any(|w| w.temperature().is_some()) {
             let b = &solver.boundary;
             heat.wall_geometry = (0..b.len())
@@ -259,6 +277,12 @@ fn wall_point(wall: &Wall, x: Vec3) -> WallPoint {
             }
         }
     }
+}
+
+/// The solidus of a material from a file: liquidus - mushy range [K].
+fn solidus(m: &crate::case::Material) -> Option<f64> {
+    let file = m.loaded.as_ref()?;
+    Some(file.liquidus - m.mushy_range.unwrap_or(file.mushy_range))
 }
 
 /// The conduction stage, if the case's materials have thermal properties.

@@ -840,3 +840,32 @@ fn substrates_parse_and_validate() {
     );
     assert_fails(&cold, "substrates[0].material");
 }
+
+/// Issue 4: `physics.solidification` needs a material file; `darcy_constant` must be >= 0.
+#[test]
+fn solidification_keys_validate() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let al2o3 = root.join("reference/materials/al2o3.toml");
+    let with_file = MINIMAL.replacen(
+        "name = \"water\"\ndensity = 1000.0",
+        &format!(
+            "name = \"water\"\nfile = {:?}\ndarcy_constant = 1e12",
+            al2o3.display().to_string()
+        ),
+        1,
+    );
+    let on = |text: &str| format!("{text}\n[physics]\nsolidification = true\n");
+    let case = parse(&on(&with_file)).unwrap();
+    assert!(case.physics.solidification);
+    assert_eq!(case.materials[0].darcy_constant, 1e12);
+    let inline = MINIMAL.replacen(
+        "density = 1000.0",
+        "density = 1000.0\nspecific_heat = 4180.0\nconductivity = 0.6",
+        1,
+    );
+    assert_fails(&on(&inline), "physics.solidification");
+    assert_fails(
+        &with_file.replacen("darcy_constant = 1e12", "darcy_constant = -1.0", 1),
+        "materials[0].darcy_constant",
+    );
+}

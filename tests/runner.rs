@@ -412,8 +412,9 @@ fn conduction_matches_fourier_series_at_second_order() {
 }
 
 /// Issue 4: the one-phase Stefan front follows Neumann's solution within 5 % over the
-/// second half of the run (latent heat over a 2 K mushy range). Measured: largest error
-/// 0.013, 8e-5 at the end (4.139 mm against 4.139 mm).
+/// second half of the run (latent heat over a 2 K mushy range), with frozen particles
+/// rigidified and conducting through their static partners. Measured: largest error 0.013,
+/// 6e-5 at the end (4.139 mm against 4.139 mm); solid fraction 1/3 (16 of 48 layers).
 #[test]
 fn stefan_front_follows_neumann() {
     let (_, m) = run_smoke("cases/verification/stefan.toml", "stefan");
@@ -422,6 +423,12 @@ fn stefan_front_follows_neumann() {
     let front = m["stefan_front"].as_f64().unwrap();
     assert!(front > 0.003, "the front moved 4 mm in 2 s: {front}");
     assert!(m["enthalpy_balance_error"].as_f64().unwrap() < 1e-10);
+    // Rigid particles sit behind the front: the solid fraction follows it.
+    let solid = m["solid_fraction"].as_f64().unwrap();
+    assert!(
+        (solid - front / 0.012).abs() < 0.03,
+        "solid_fraction {solid}"
+    );
 }
 
 /// Issue 4: two half-spaces in contact hold the effusivity-weighted interface temperature
@@ -472,4 +479,52 @@ fn contact_temperature_on_a_discretized_substrate() {
     let frames = std::fs::read_dir(out.join("substrate")).unwrap().count();
     assert_eq!(frames, 21);
     assert!(out.join("substrate.pvd").exists());
+}
+
+/// Heat with a substrate is bitwise identical with 1 and 2 threads: series, metrics and
+/// the fluid and substrate frames (the substrate's scatter is serial, the fluid's sums
+/// are deterministic reductions).
+#[test]
+fn heat_with_a_substrate_is_bitwise_identical_with_one_and_two_threads() {
+    let dir = scratch("det_heat");
+    let outs: Vec<_> = ["1", "2"]
+        .iter()
+        .map(|threads| {
+            let out = dir.join(format!("t{threads}"));
+            let o = splat()
+                .args([
+                    "run",
+                    "cases/verification/contact_substrate.toml",
+                    "--level",
+                    "smoke",
+                ])
+                .args(["--threads", threads, "--out"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            out
+        })
+        .collect();
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert_eq!(
+        read(&outs[0].join("series.csv")),
+        read(&outs[1].join("series.csv"))
+    );
+    for sub in ["frames", "substrate"] {
+        for f in std::fs::read_dir(outs[0].join(sub)).unwrap() {
+            let name = f.unwrap().file_name();
+            assert_eq!(
+                read(&outs[0].join(sub).join(&name)),
+                read(&outs[1].join(sub).join(&name)),
+                "{sub}/{name:?}"
+            );
+        }
+    }
+    let (a, b) = (metrics(&outs[0]), metrics(&outs[1]));
+    for (k, v) in &a {
+        if !splat::run::is_timing_key(k) {
+            assert_eq!(v, &b[k], "{k}");
+        }
+    }
 }

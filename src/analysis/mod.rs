@@ -286,18 +286,29 @@ impl TurningPoints {
 }
 
 /// Splat footprint on a wall at z = `surface`: the top-view raster, at the lattice spacing
-/// s, of the fluid particles within 2 s above the wall, as the area-equivalent diameter
+/// s, of the droplet's particles (fluid or rigidified) within 2 s above the wall, as the area-equivalent diameter
 /// sqrt(4 A / pi) over `diameter` (the spread factor). Issue 6 replaces the contact band by
 /// the largest connected cluster touching the substrate.
 pub fn spread_factor(solver: &Solver, surface: f64, diameter: f64) -> f64 {
     let p = &solver.particles;
     let s = 2.0 * solver.params().particle_radius;
     let mut cells: Vec<(i64, i64)> = (0..p.len())
-        .filter(|&i| p.phase[i] == Phase::Fluid && p.x[i].z - surface < 2.0 * s)
+        .filter(|&i| p.x[i].z - surface < 2.0 * s)
         .map(|i| ((p.x[i].x / s).floor() as i64, (p.x[i].y / s).floor() as i64))
         .collect();
     cells.sort_unstable();
     cells.dedup();
     let area = cells.len() as f64 * s * s;
     (4.0 * area / std::f64::consts::PI).sqrt() / diameter
+}
+
+/// Mass fraction of the dynamic particles that have rigidified [-].
+pub fn solid_fraction(solver: &Solver) -> f64 {
+    let p = &solver.particles;
+    let total: f64 = p.mass.iter().sum();
+    // fold from +0: an empty f64 sum is -0.
+    let rigid = (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Rigid)
+        .fold(0.0, |s, i| s + p.mass[i]);
+    if total > 0.0 { rigid / total } else { 0.0 }
 }

@@ -178,6 +178,10 @@ pub struct Physics {
     /// (off); in [0, 1].
     #[serde(default)]
     pub xsph: f64,
+    /// Solidification: the Darcy mushy-zone sink and rigidification below the solidus, for
+    /// materials from material files (liquidus and mushy range). Default false; needs heat.
+    #[serde(default)]
+    pub solidification: bool,
 }
 
 impl Default for Physics {
@@ -185,6 +189,7 @@ impl Default for Physics {
         Physics {
             gravity: default_gravity(),
             xsph: 0.0,
+            solidification: false,
         }
     }
 }
@@ -332,6 +337,11 @@ pub struct Material {
     /// temperature-dependent h(T) and lambda(T). Default none.
     #[serde(default)]
     pub file: Option<String>,
+    /// Morphological constant C of the Darcy mushy-zone sink in 1/m^2 (the seed's Eq. 5:
+    /// a = -nu C v in the mushy range, implicit). Default 0 (no sink); finite, >= 0; acts
+    /// with `physics.solidification` and a material file.
+    #[serde(default)]
+    pub darcy_constant: f64,
     /// Solidus-liquidus (mushy) range in K over which the file's latent heat is released.
     /// Default: the file's `mushy_range`; finite, > 0.
     #[serde(default)]

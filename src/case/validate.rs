@@ -121,6 +121,13 @@ pub(super) fn validate(case: &mut Case) -> V {
         )?;
     }
     solver(case)?;
+    if case.physics.solidification && !case.materials.iter().any(|m| m.file.is_some()) {
+        bad(
+            "physics.solidification",
+            "solidification needs a material from a material file (`materials[].file`: \
+             liquidus, mushy range, latent heat)",
+        )?;
+    }
     corners("domain", &case.domain.min, &case.domain.max)?;
     materials(case)?;
     fluid(case)?;
@@ -226,6 +233,7 @@ fn materials(case: &Case) -> V {
             ("surface_tension", m.surface_tension),
             ("cohesion", m.cohesion),
             ("adhesion", m.adhesion),
+            ("darcy_constant", m.darcy_constant),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 bad(

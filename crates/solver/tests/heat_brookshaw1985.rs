@@ -301,3 +301,46 @@ fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
         }
     }
 }
+
+/// The Darcy sink (seed Eq. 5, implicit) scales the velocity of mushy particles by exactly
+/// 1 / (1 + dt nu C), leaves liquid and solid-range particles alone, and stays monotone for
+/// any C (no sign flip at nu C dt = 1e9).
+#[test]
+fn darcy_sink_is_implicit_and_only_in_the_mushy_range() {
+    use splat_solver::model::solidification::darcy_bobzin2023::{Darcy, MushyZone};
+    let s = 2.0 * R;
+    let mut p = ParticleSet::default();
+    for (k, t) in [2400.0, 2340.0, 2300.0].into_iter().enumerate() {
+        p.push_fluid(
+            Vec3::new(k as f64 * 5.0 * s, 0.0, 0.0),
+            Vec3::new(1.0, -2.0, 0.5),
+            s * s * s,
+            3950.0,
+            0,
+        );
+        p.temperature[k] = t;
+    }
+    let solver = common::periodic_solver(R, 0.5, p);
+    for rate in [10.0, 1e9] {
+        let mut stage = Darcy {
+            zones: vec![Some(MushyZone {
+                solidus: 2325.0,
+                liquidus: 2345.0,
+                rate,
+            })],
+        };
+        let dt = 1e-3;
+        let (_, out) = common::apply_stage(&solver, &mut stage, dt);
+        let v0 = Vec3::new(1.0, -2.0, 0.5);
+        let at = |t: f64| out.v[out.temperature.iter().position(|&x| x == t).unwrap()];
+        assert_eq!(at(2400.0), v0, "liquid untouched");
+        assert_eq!(
+            at(2300.0),
+            v0,
+            "below the solidus untouched (rigidification's business)"
+        );
+        let want = v0 / (1.0 + dt * rate);
+        assert!((at(2340.0) - want).norm() <= 1e-15 * v0.norm());
+        assert!(at(2340.0).dot(&v0) > 0.0, "no sign flip");
+    }
+}

@@ -254,7 +254,8 @@ fn search(
 }
 
 /// Every list of `nb` against the oracle: same set of indices (no duplicates), grad factors
-/// equal to `kernel.grad_factor(|delta(x_i, x_j)|)`, and empty lists for rigid particles.
+/// equal to `kernel.grad_factor(|delta(x_i, x_j)|)`; rigid particles list their fluid
+/// neighbours only (never rigid or boundary partners: they are static among themselves).
 fn check_against_brute_force(
     nb: &Neighbours,
     domain: &Domain,
@@ -277,12 +278,27 @@ fn check_against_brute_force(
         boundary_pairs += bi.len();
         if phase[i] == Phase::Rigid {
             prop_assert!(
-                fi.is_empty() && bi.is_empty(),
-                "rigid particle {} has lists {:?} {:?}",
+                bi.is_empty(),
+                "rigid particle {} has boundary list {:?}",
                 i,
-                fi,
                 bi
             );
+            let mut want: Vec<u32> = brute_force(domain, h, &x[i], x, Some(i))
+                .into_iter()
+                .filter(|&j| phase[j as usize] == Phase::Fluid)
+                .collect();
+            let mut got = fi.to_vec();
+            got.sort_unstable();
+            want.sort_unstable();
+            if exact == Exactness::Exact {
+                prop_assert_eq!(got, want, "rigid particle {}", i);
+            } else {
+                prop_assert!(got.iter().all(|j| want.contains(j)), "rigid particle {}", i);
+                for j in want.iter().filter(|j| !got.contains(j)) {
+                    let r = domain.delta(&x[i], &x[*j as usize]).norm();
+                    prop_assert!(r >= h * (1.0 - 1e-12), "rigid {} misses {} at {}", i, j, r);
+                }
+            }
             continue;
         }
         // The kernel sum (weights 1 here) covers exactly the listed pairs.

@@ -81,6 +81,9 @@ impl Neighbours {
                     other: &CellGrid,
                     wt: &[f64],
                     skip_self: bool| {
+            // Rigid particles list their fluid neighbours (heat, and the pairs' symmetry)
+            // but never other rigid or boundary particles: static among themselves.
+            let listed = |i: usize| phase[i] == Phase::Fluid || skip_self;
             lists
                 .chunks
                 .par_iter_mut()
@@ -100,27 +103,27 @@ impl Neighbours {
                     let skip = |i: usize| if skip_self { i as u32 } else { u32::MAX };
                     let pd = if periodic { Some(domain) } else { None };
                     let end = ((c + 1) * CHUNK).min(x.len());
-                    // Bounding box of the fluid particles that will reuse the gather made
-                    // for fluid particle i: those up to the next fluid particle of another
-                    // cell (non-fluid particles are skipped and do not end the run).
+                    // Bounding box of the listed particles that will reuse the gather made
+                    // for particle i: those up to the next listed particle of another cell
+                    // (unlisted particles are skipped and do not end the run).
                     let run_box = |i: usize, end: usize, cell: u32| {
                         let (mut lo, mut hi) = (x[i], x[i]);
-                        for j in i + 1..end {
-                            if phase[j] != Phase::Fluid {
+                        for (j, xj) in x.iter().enumerate().take(end).skip(i + 1) {
+                            if !listed(j) {
                                 continue;
                             }
                             if grid.cell_of(j) != cell {
                                 break;
                             }
-                            lo = lo.inf(&x[j]);
-                            hi = hi.sup(&x[j]);
+                            lo = lo.inf(xj);
+                            hi = hi.sup(xj);
                         }
                         (lo, hi)
                     };
                     CANDIDATES.with_borrow_mut(|cand| {
                         let mut cell = u32::MAX;
                         for i in c * CHUNK..end {
-                            if phase[i] == Phase::Fluid {
+                            if listed(i) {
                                 // Grow by an eighth rather than doubling when the lists
                                 // outgrow their reserve (compression at impact).
                                 if out.index.capacity() - out.index.len() < 512 {
@@ -139,9 +142,13 @@ impl Neighbours {
                                         cand.clear();
                                     }
                                 }
+                                let start = out.index.len();
                                 let (s, t) = cand.scan(&x[i], skip(i), h2, pd, kernel, out);
                                 sum[i - c * CHUNK] += s;
                                 trace[i - c * CHUNK] += t;
+                                if phase[i] != Phase::Fluid {
+                                    out.retain_from(start, |j| phase[j as usize] == Phase::Fluid);
+                                }
                             }
                             out.finish_particle();
                         }

@@ -34,8 +34,11 @@
 //! which the update is monotone (and, by Gershgorin, stable); the half covers the change of
 //! c and lambda with temperature within a step.
 
+use crate::model::solidification::rigidification_bobzin2023::RigidContacts;
+use crate::neighbour::Neighbours;
 use crate::par;
 use crate::stage::{Slot, Stage, StageContext, StageReport};
+use crate::state::{ParticleSet, Phase};
 use crate::substrate::SubstrateHeat;
 use crate::table::Table;
 
@@ -45,6 +48,49 @@ pub const SUBSTEP_SAFETY: f64 = 0.5;
 /// Upper bound on substeps per flow step: more means the heat step is far tighter than the
 /// flow step, which the run reports as an error instead of grinding on.
 pub const MAX_SUBSTEPS: u32 = 100_000;
+
+/// A conduction partner of a dynamic particle: another dynamic particle or a boundary
+/// particle, with the pair's gradient factor.
+#[derive(Clone, Copy)]
+enum Partner {
+    Dynamic(usize, f64),
+    Boundary(usize, f64),
+}
+
+/// Calls `f` for every conduction partner of dynamic particle i: its searched lists, and
+/// for a rigid particle also its static rigid and boundary partners.
+#[inline(always)]
+fn visit(
+    i: usize,
+    nb: &Neighbours,
+    p: &ParticleSet,
+    contacts: &RigidContacts,
+    index_of: &[u32],
+    mut f: impl FnMut(Partner),
+) {
+    let (js, gs) = nb.fluid.of(i);
+    for (&j, &gf) in js.iter().zip(gs) {
+        f(Partner::Dynamic(j as usize, gf));
+    }
+    if p.phase[i] == Phase::Fluid {
+        let (ks, gs) = nb.boundary.of(i);
+        for (&k, &gf) in ks.iter().zip(gs) {
+            f(Partner::Boundary(k as usize, gf));
+        }
+    } else {
+        let id = p.id[i] as usize;
+        if let Some(list) = contacts.rigid.get(id) {
+            for &(jd, gf) in list {
+                f(Partner::Dynamic(index_of[jd as usize] as usize, gf));
+            }
+        }
+        if let Some(list) = contacts.boundary.get(id) {
+            for &(k, gf) in list {
+                f(Partner::Boundary(k as usize, gf));
+            }
+        }
+    }
+}
 
 /// Where a wall particle sits relative to its wall's surface.
 #[derive(Clone, Copy, Debug)]
@@ -97,6 +143,14 @@ pub struct Brookshaw1985 {
     gamma: Vec<f64>,
     q_sub: Vec<f64>,
     lambda_sub: Vec<f64>,
+    /// Per material: the solidus below which a particle rigidifies (None: never); None
+    /// altogether: no rigidification.
+    pub solidus: Option<Vec<Option<f64>>>,
+    /// Static partners of the rigid particles.
+    pub contacts: RigidContacts,
+    /// Particles that froze in the last step.
+    pub frozen: usize,
+    index_of: Vec<u32>,
 }
 
 impl Brookshaw1985 {
@@ -113,6 +167,10 @@ impl Brookshaw1985 {
             gamma: Vec::new(),
             q_sub: Vec::new(),
             lambda_sub: Vec::new(),
+            solidus: None,
+            contacts: RigidContacts::default(),
+            frozen: 0,
+            index_of: Vec::new(),
         }
     }
 
@@ -171,27 +229,36 @@ impl Stage for Brookshaw1985 {
         self.q.resize(n, 0.0);
         self.lambda.resize(n, 0.0);
         self.gamma.resize(n, 1.0);
+        let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
+        self.index_of.resize(ids, u32::MAX);
+        for i in 0..n {
+            self.index_of[p.id[i] as usize] = i as u32;
+        }
         if sub.is_some() {
             self.q_sub.resize(nbnd, 0.0);
             self.lambda_sub.resize(nbnd, 0.0);
         }
         {
             let conducts = |k: usize| sub.as_deref().is_some_and(|s| s.conducts(k));
-            let (x, mass, rho) = (&p.x, &p.mass, &p.density);
+            let pr = &*p;
+            let (contacts, index_of) = (&self.contacts, &self.index_of);
             par::for_each(&mut self.gamma, |i, g| {
-                let (js, gs) = nb.fluid.of(i);
                 let mut trace = 0.0;
-                for (&j, &gf) in js.iter().zip(gs) {
-                    let j = j as usize;
-                    trace += mass[j] / rho[j] * domain.delta(&x[i], &x[j]).norm_squared() * gf;
-                }
-                let (ks, gs) = nb.boundary.of(i);
-                for (&k, &gf) in ks.iter().zip(gs) {
-                    let k = k as usize;
-                    if walls[bwall[k] as usize].is_some() || conducts(k) {
-                        trace += bvol[k] * domain.delta(&x[i], &bx[k]).norm_squared() * gf;
+                visit(i, nb, pr, contacts, index_of, |q| match q {
+                    Partner::Dynamic(j, gf) => {
+                        let v = if pr.phase[j] == Phase::Fluid {
+                            pr.mass[j] / pr.density[j]
+                        } else {
+                            pr.rest_volume[j]
+                        };
+                        trace += v * domain.delta(&pr.x[i], &pr.x[j]).norm_squared() * gf;
                     }
-                }
+                    Partner::Boundary(k, gf) => {
+                        if walls[bwall[k] as usize].is_some() || conducts(k) {
+                            trace += bvol[k] * domain.delta(&pr.x[i], &bx[k]).norm_squared() * gf;
+                        }
+                    }
+                });
                 *g = if trace < 0.0 {
                     (-3.0 / trace).min(1.0)
                 } else {
@@ -223,7 +290,16 @@ impl Stage for Brookshaw1985 {
             let (lambda, lambda_sub, gamma) = (&self.lambda, &self.lambda_sub, &self.gamma);
             let sref = sub.as_deref();
             let (t, mass, rho, x) = (&p.temperature, &p.mass, &p.density, &p.x);
-            let vol = |i: usize| mass[i] / rho[i];
+            let pr = &*p;
+            let (contacts, index_of) = (&self.contacts, &self.index_of);
+            // Rigid particles keep their rest volume (their SPH density sums only fluid).
+            let vol = |i: usize| {
+                if pr.phase[i] == Phase::Fluid {
+                    mass[i] / rho[i]
+                } else {
+                    pr.rest_volume[i]
+                }
+            };
             let harmonic = |a: f64, b: f64| 4.0 * a * b / (a + b);
             // Harmonic-mean conductance of a fluid pair, with the moment normalisation.
             let conductance =
@@ -240,23 +316,19 @@ impl Stage for Brookshaw1985 {
             };
             // D_i [1/s] of the monotonicity bound, fluid and substrate.
             let d_fluid = par::max(n, |i| {
-                let (js, gs) = nb.fluid.of(i);
                 let mut d = 0.0;
-                for (&j, &gf) in js.iter().zip(gs) {
-                    let j = j as usize;
-                    d -= vol(j) * conductance(i, j) * gf;
-                }
-                let (ks, gs) = nb.boundary.of(i);
-                for (&k, &gf) in ks.iter().zip(gs) {
-                    let k = k as usize;
-                    if walls[bwall[k] as usize].is_some() {
-                        d -= bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
-                    } else if let Some(s) = sref.filter(|s| s.conducts(k)) {
-                        d -= bvol[k] * with_substrate(s, i, k).0 * gf;
+                visit(i, nb, pr, contacts, index_of, |q| match q {
+                    Partner::Dynamic(j, gf) => d -= vol(j) * conductance(i, j) * gf,
+                    Partner::Boundary(k, gf) => {
+                        if walls[bwall[k] as usize].is_some() {
+                            d -= bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
+                        } else if let Some(s) = sref.filter(|s| s.conducts(k)) {
+                            d -= bvol[k] * with_substrate(s, i, k).0 * gf;
+                        }
                     }
-                }
+                });
                 let c = mats[p.material[i] as usize].enthalpy.slope(t[i]);
-                d / (rho[i] * c)
+                d * vol(i) / (mass[i] * c)
             });
             let d_sub = sref.map_or(0.0, |s| {
                 par::max(nbnd, |k| {
@@ -282,24 +354,21 @@ impl Stage for Brookshaw1985 {
             // Heat into each fluid particle this substep [J]; the held-wall part separately
             // for the account (summed in a fixed order: deterministic).
             let wall_q = par::for_each_sum(&mut self.q, |i, q| {
-                let (js, gs) = nb.fluid.of(i);
                 let vi = vol(i);
-                let mut s = 0.0;
-                for (&j, &gf) in js.iter().zip(gs) {
-                    let j = j as usize;
-                    s += (vi * vol(j)) * conductance(i, j) * (t[i] - t[j]) * gf;
-                }
-                let (ks, gs) = nb.boundary.of(i);
-                let (mut w, mut from_substrate) = (0.0, 0.0);
-                for (&k, &gf) in ks.iter().zip(gs) {
-                    let k = k as usize;
-                    if let Some(tw) = walls[bwall[k] as usize] {
-                        let dt = (t[i] - tw) * mirror(&x[i], k);
-                        w += (vi * bvol[k]) * (2.0 * gamma[i] * lambda[i]) * dt * gf;
-                    } else if let Some(sb) = sref.filter(|sb| sb.conducts(k)) {
-                        from_substrate += fs_heat(sb, i, k, gf);
+                let (mut s, mut w, mut from_substrate) = (0.0, 0.0, 0.0);
+                visit(i, nb, pr, contacts, index_of, |e| match e {
+                    Partner::Dynamic(j, gf) => {
+                        s += (vi * vol(j)) * conductance(i, j) * (t[i] - t[j]) * gf;
                     }
-                }
+                    Partner::Boundary(k, gf) => {
+                        if let Some(tw) = walls[bwall[k] as usize] {
+                            let dt = (t[i] - tw) * mirror(&x[i], k);
+                            w += (vi * bvol[k]) * (2.0 * gamma[i] * lambda[i]) * dt * gf;
+                        } else if let Some(sb) = sref.filter(|sb| sb.conducts(k)) {
+                            from_substrate += fs_heat(sb, i, k, gf);
+                        }
+                    }
+                });
                 *q = (s + w) * h + from_substrate;
                 -w * h
             });
@@ -323,13 +392,14 @@ impl Stage for Brookshaw1985 {
                     }
                 }
                 for i in 0..n {
-                    let (ks, gs) = nb.boundary.of(i);
-                    for (&k, &gf) in ks.iter().zip(gs) {
-                        let k = k as usize;
-                        if walls[bwall[k] as usize].is_none() && s.conducts(k) {
+                    visit(i, nb, pr, contacts, index_of, |e| {
+                        if let Partner::Boundary(k, gf) = e
+                            && walls[bwall[k] as usize].is_none()
+                            && s.conducts(k)
+                        {
                             q[k] -= fs_heat(s, i, k, gf);
                         }
-                    }
+                    });
                 }
                 held_q = (0..nbnd).filter(|&k| s.held[k]).map(|k| q[k]).sum();
             }
@@ -368,6 +438,10 @@ impl Stage for Brookshaw1985 {
             }
         }
         self.substeps = substeps;
+        self.frozen = match &self.solidus {
+            Some(solidus) => self.contacts.rigidify(p, nb, solidus),
+            None => 0,
+        };
         Ok(StageReport {
             iterations: substeps,
             residual: 0.0,

@@ -1,0 +1,4 @@
+//! Solidification: the mushy-zone momentum sink and rigidification of frozen particles.
+
+pub mod darcy_bobzin2023;
+pub mod rigidification_bobzin2023;
