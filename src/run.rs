@@ -75,8 +75,12 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     }
     let enthalpy_0 = total_enthalpy(&solver);
     let substrate = solver.substrate.is_some();
+    let substrate_h0 = solver
+        .substrate
+        .as_ref()
+        .map_or(0.0, |s| s.total_enthalpy());
     if substrate {
-        header.push("substrate_temperature_max");
+        header.extend(["substrate_temperature_max", "substrate_heat"]);
     }
     let solidification = case.physics.solidification;
     if solidification {
@@ -160,7 +164,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     .map(|k| sub.temperature[k])
                     .fold(f64::NEG_INFINITY, f64::max);
                 substrate_t_max = substrate_t_max.max(t_max);
-                row.push(t_max);
+                row.extend([t_max, sub.total_enthalpy() - substrate_h0]);
             }
             if solidification {
                 row.push(analysis::solid_fraction(&solver));
@@ -272,6 +276,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if let Some(sub) = &solver.substrate {
         metrics.insert("substrate_particles".into(), sub.count() as f64);
         metrics.insert("substrate_temperature_max".into(), substrate_t_max);
+        metrics.insert("substrate_heat".into(), sub.total_enthalpy() - substrate_h0);
     }
     if heat {
         metrics.insert("heat_substeps_mean".into(), run_stats.mean_heat_substeps());

@@ -528,3 +528,43 @@ fn heat_with_a_substrate_is_bitwise_identical_with_one_and_two_threads() {
         }
     }
 }
+
+/// Issue 4: a contact conductance h_c in series carries h_c per unit area: in the
+/// resistance-dominated limit (h_c sqrt(alpha t) / lambda = 0.005) the substrate takes
+/// h_c (T_a - T_b) A t within 3 %. Measured: 0.990 (0.60 before the lattice's contact sum
+/// entered the pair conductance).
+#[test]
+fn contact_conductance_carries_h_c_per_area() {
+    let dir = scratch("hc");
+    let text = std::fs::read_to_string("cases/verification/contact_substrate.toml")
+        .unwrap()
+        .replacen(
+            "bottom = \"adiabatic\"",
+            "bottom = \"adiabatic\"\ncontact_conductance = 100.0",
+            1,
+        );
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("hc.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("out");
+    let o = splat()
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--level",
+            "smoke",
+            "--no-frames",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = metrics(&out);
+    let q = m["substrate_heat"].as_f64().unwrap();
+    let expected = 100.0 * 2200.0 * 0.6e-3 * 0.6e-3 * 0.2;
+    assert!(
+        (q / expected - 1.0).abs() < 0.03,
+        "substrate heat {q} against {expected}"
+    );
+}

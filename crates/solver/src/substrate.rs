@@ -54,6 +54,8 @@ pub struct SubstrateHeat {
     pub gamma: Vec<f64>,
     /// Per substrate: contact conductance with the fluid [W/(m^2 K)].
     pub contact: Vec<Option<f64>>,
+    /// The lattice's contact sum ([`contact_lattice_sum`]).
+    pub contact_sum: f64,
     /// Half lists: partners of k are `pairs[offsets[k]..offsets[k + 1]]`, all with index > k.
     pub offsets: Vec<u32>,
     /// (partner, V_k V_l gf_kl (gamma_k + gamma_l) / 2 [m^4]).
@@ -82,6 +84,7 @@ impl SubstrateHeat {
             mass: vec![0.0; n],
             gamma: vec![1.0; n],
             contact: specs.iter().map(|p| p.contact_conductance).collect(),
+            contact_sum: contact_lattice_sum(kernel),
             offsets: Vec::with_capacity(n + 1),
             pairs: Vec::new(),
             full_support_sum: 0.0,
@@ -158,6 +161,32 @@ impl SubstrateHeat {
         let n = self.substrate.capacity();
         n * (2 + 2 + 1 + 8 * 4) + self.offsets.capacity() * 4 + self.pairs.capacity() * 8
     }
+}
+
+/// The contact sum S of the lattice: the pairs straddling a flat interface, per unit area,
+/// sum V_i V_k |x_ik| |gf_ik| / A [-]. A pair conductance h' |x_ik| then carries h' S per
+/// unit area across the interface, so a contact conductance h_c enters each pair as
+/// h_c |x_ik| / S (S = 0.635 for the cubic spline at support 2 spacings).
+pub fn contact_lattice_sum(kernel: &Kernel) -> f64 {
+    let h = kernel.support_radius();
+    let s = 0.5 * h;
+    let vol = s * s * s;
+    let mut total = 0.0;
+    for a in 0..3 {
+        let zi = (a as f64 + 0.5) * s;
+        for i in -3i32..=3 {
+            for j in -3i32..=3 {
+                for b in 0..3 {
+                    let zk = -(b as f64 + 0.5) * s;
+                    let d = Vec3::new(i as f64 * s, j as f64 * s, zi - zk);
+                    let r = d.norm();
+                    total += vol * r * kernel.grad_factor(r).abs();
+                }
+            }
+        }
+    }
+    // Particles above the interface per unit area: 1 / s^2, each of volume s^3.
+    total * s
 }
 
 /// Full neighbour lists (partner, gf) among `members` within the support, by sorting the

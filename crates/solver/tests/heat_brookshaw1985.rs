@@ -344,3 +344,15 @@ fn darcy_sink_is_implicit_and_only_in_the_mushy_range() {
         assert!(at(2340.0).dot(&v0) > 0.0, "no sign flip");
     }
 }
+
+/// The lattice contact sum S of the cubic spline at support 2 spacings, independent of the
+/// spacing (pinned: a change of kernel or lattice shows here before in the contact case).
+#[test]
+fn contact_lattice_sum_is_a_kernel_constant() {
+    use splat_solver::kernel::{Kernel, KernelKind};
+    use splat_solver::substrate::contact_lattice_sum;
+    let a = contact_lattice_sum(&Kernel::new(KernelKind::CubicSpline, 4.0 * R));
+    let b = contact_lattice_sum(&Kernel::new(KernelKind::CubicSpline, 4.0 * 1e-6));
+    assert!((a / b - 1.0).abs() < 1e-12, "{a} {b}");
+    assert!((a - 0.634973).abs() < 1e-6, "S = {a}");
+}

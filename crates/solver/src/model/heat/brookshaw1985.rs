@@ -305,12 +305,13 @@ impl Stage for Brookshaw1985 {
             let conductance =
                 |i: usize, j: usize| 0.5 * (gamma[i] + gamma[j]) * harmonic(lambda[i], lambda[j]);
             // Fluid i with substrate particle k: (conductance [W/(m K)], partner T [K]),
-            // the contact conductance h_c in series over the pair distance.
+            // the contact conductance in series as h_c |x_ik| / S per pair (see
+            // `substrate::contact_lattice_sum`).
             let with_substrate = |s: &SubstrateHeat, i: usize, k: usize| -> (f64, f64) {
                 let mut kk = 0.5 * (gamma[i] + s.gamma[k]) * harmonic(lambda[i], lambda_sub[k]);
                 if let Some(hc) = s.contact[s.substrate[k] as usize] {
                     let r = domain.delta(&x[i], &bx[k]).norm();
-                    kk /= 1.0 + kk / (hc * r);
+                    kk /= 1.0 + kk * s.contact_sum / (hc * r);
                 }
                 (kk, s.temperature[k])
             };
