@@ -10,13 +10,17 @@ use splat_solver::Vec3;
 use splat_solver::domain::Domain;
 use splat_solver::kernel::KernelKind;
 use splat_solver::linsolve::CgParams;
+use splat_solver::model::heat::brookshaw1985::{Brookshaw1985, HeatMaterial};
 use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
+use splat_solver::model::solidification::darcy_bobzin2023::{Darcy, MushyZone};
 use splat_solver::model::surface_tension::brackbill1992::Brackbill1992;
 use splat_solver::model::viscosity::weiler2018::Weiler2018;
 use splat_solver::model::xsph_monaghan1989::Xsph;
 use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
 use splat_solver::sampling;
 use splat_solver::state::ParticleSet;
+use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
+use splat_solver::table::Table;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -38,7 +42,16 @@ pub struct BenchOptions {
     pub xsph: bool,
     /// Adds CSF surface tension (sigma = BENCH_SURFACE_TENSION).
     pub surface_tension: bool,
+    /// Adds Brookshaw 1985 conduction (water's constants; block at 350 K, box walls held at
+    /// 300 K).
+    pub heat: bool,
+    /// Replaces the box floor by a 280 x 280 x 24 conducting substrate (14 m x 14 m box,
+    /// 1,881,600 substrate particles of a steel-like material at 300 K); implies `heat`.
+    pub substrate: bool,
 }
+
+/// Substrate of the benchmark's `--substrate`: lattice cells per side and layers.
+pub const BENCH_SUBSTRATE: [usize; 3] = [280, 280, 24];
 
 /// Surface tension of the benchmark's `--surface-tension` [N/m] (water at 20 C).
 pub const BENCH_SURFACE_TENSION: f64 = 0.0728;
@@ -53,18 +66,35 @@ pub fn scene(opts: &BenchOptions) -> Result<Solver, splat_solver::SolverError> {
     let r = 0.025;
     let s = 2.0 * r;
     let edge = opts.n as f64 * s;
-    let (bx, by) = (12.0, 12.0);
+    let [sx, sy, sz] = BENCH_SUBSTRATE;
+    let (bx, by) = if opts.substrate {
+        (sx as f64 * s, sy as f64 * s)
+    } else {
+        (12.0, 12.0)
+    };
     let min = Vec3::new(0.5 * (bx - edge), 0.5 * (by - edge), 0.3);
     let mut p = ParticleSet::default();
     for x in sampling::block(min, min + Vec3::repeat(edge), s) {
         p.push_fluid(x, Vec3::new(0.0, 0.0, -2.0), s * s * s, 1000.0, 0);
+        *p.temperature.last_mut().expect("just pushed") = 350.0;
     }
     let mut walls = WallParticles::default();
-    walls.push(
-        0,
-        sampling::box_walls(Vec3::zeros(), Vec3::new(bx, by, 6.0), s, 1, false),
-        false,
-    );
+    let mut sample = sampling::box_walls(Vec3::zeros(), Vec3::new(bx, by, 6.0), s, 1, false);
+    if opts.substrate {
+        // The substrate is the floor: drop the box's floor layer.
+        let keep: Vec<bool> = sample.x.iter().map(|x| x.z > 0.0).collect();
+        let mut it = keep.iter();
+        sample.x.retain(|_| *it.next().expect("same length"));
+        let mut it = keep.iter();
+        sample.volume.retain(|_| *it.next().expect("same length"));
+    }
+    walls.push(0, sample, false);
+    if opts.substrate {
+        let lo = Vec3::new(0.0, 0.0, -(sz as f64) * s);
+        let x = sampling::block(lo, Vec3::new(bx, by, 0.0), s);
+        let volume = vec![s * s * s; x.len()];
+        walls.push(1, sampling::WallSample { x, volume }, false);
+    }
     let params = SolverParams {
         kernel: KernelKind::CubicSpline,
         particle_radius: r,
@@ -85,7 +115,11 @@ pub fn scene(opts: &BenchOptions) -> Result<Solver, splat_solver::SolverError> {
         gravity: Vec3::new(0.0, 0.0, -9.81),
     };
     let domain = Domain {
-        min: Vec3::repeat(-0.5),
+        min: Vec3::new(
+            -0.5,
+            -0.5,
+            -0.5 - if opts.substrate { sz as f64 * s } else { 0.0 },
+        ),
         max: Vec3::new(bx + 0.5, by + 0.5, 6.5),
         periodic: [false; 3],
     };
@@ -106,6 +140,47 @@ pub fn scene(opts: &BenchOptions) -> Result<Solver, splat_solver::SolverError> {
     }
     if opts.xsph {
         solver.add_stage(Box::new(Xsph::new(BENCH_XSPH)));
+    }
+    if opts.heat || opts.substrate {
+        // Water (c 4180 J/(kg K), lambda 0.6 W/(m K)) and a steel-like substrate
+        // (c 480, lambda 22, rho 7850): constants chosen for the benchmark.
+        let constant = |c: f64, l: f64| {
+            HeatMaterial::new(
+                Table::monotone(vec![0.0, 1.0], vec![0.0, c]).expect("c > 0"),
+                Table::constant(l),
+            )
+        };
+        let mut heat = Brookshaw1985::new(
+            vec![constant(4180.0, 0.6), constant(480.0, 22.0)],
+            vec![Some(300.0), None],
+        );
+        heat.init_enthalpy(&mut solver.particles);
+        // Solidification's checks run every step (a water-like solidus at 273 K that the
+        // 300-350 K block never reaches): their cost counts, their effect does not.
+        heat.solidus = Some(vec![Some(273.0), None]);
+        let zone = MushyZone {
+            solidus: 273.0,
+            liquidus: 274.0,
+            rate: 1e3,
+        };
+        solver.add_stage(Box::new(Darcy {
+            zones: vec![Some(zone), None],
+        }));
+        if opts.substrate {
+            let spec = SubstrateSpec {
+                wall: 1,
+                material: 1,
+                density: 7850.0,
+                temperature: 300.0,
+                held_below: Some(-(sz as f64 - 1.0) * s),
+                contact_conductance: None,
+            };
+            let mut sub =
+                SubstrateHeat::build(&solver.boundary, &[spec], solver.kernel(), solver.domain());
+            heat.init_substrate_enthalpy(&mut sub);
+            solver.substrate = Some(sub);
+        }
+        solver.add_stage(Box::new(heat));
     }
     Ok(solver)
 }
@@ -137,7 +212,12 @@ pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::S
     let threads = rayon::current_num_threads();
     let mut out = BTreeMap::new();
     out.insert("particles".into(), n as f64);
-    out.insert("boundary_particles".into(), solver.boundary.len() as f64);
+    let ns = solver.substrate.as_ref().map_or(0, |s| s.count());
+    out.insert(
+        "boundary_particles".into(),
+        (solver.boundary.len() - ns) as f64,
+    );
+    out.insert("substrate_particles".into(), ns as f64);
     out.insert("steps".into(), opts.steps as f64);
     out.insert("dt".into(), opts.dt);
     out.insert("threads".into(), threads as f64);

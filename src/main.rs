@@ -80,6 +80,12 @@ enum Command {
         /// --viscosity --surface-tension --xsph.
         #[arg(long)]
         all: bool,
+        /// Add Brookshaw conduction (water; block at 350 K, walls held at 300 K).
+        #[arg(long)]
+        heat: bool,
+        /// Replace the floor by a 280 x 280 x 24 conducting substrate (14 m box; implies --heat).
+        #[arg(long)]
+        substrate: bool,
     },
 }
 
@@ -167,6 +173,7 @@ fn main() -> ExitCode {
                     println!("  particles           {}", r.particles);
                     println!("  fluid particles     {}", r.fluid_particles);
                     println!("  boundary particles  {}", r.boundary_particles);
+                    println!("  substrate particles {}", r.substrate_particles);
                     println!("  estimated steps     {}", r.estimated_steps);
                     println!(
                         "  estimated memory    {:.1} MiB",
@@ -188,6 +195,8 @@ fn main() -> ExitCode {
             xsph,
             surface_tension,
             all,
+            heat,
+            substrate,
         } => with_threads(threads, || {
             if n == 0 || steps == 0 || !(dt > 0.0 && dt.is_finite()) {
                 return fail(
@@ -203,6 +212,8 @@ fn main() -> ExitCode {
                 viscosity: viscosity || all,
                 xsph: xsph || all,
                 surface_tension: surface_tension || all,
+                heat,
+                substrate,
             }) {
                 Ok(r) if json => {
                     println!("{}", serde_json::to_string(&r).expect("bench serialises"));

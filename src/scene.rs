@@ -26,9 +26,9 @@ pub const BYTES_PER_FLUID: usize = 1100;
 /// --n 22`: 233k wall and 10,648 fluid particles), 55 B during the run.
 pub const BYTES_PER_WALL: usize = 140;
 /// Estimated peak bytes per substrate particle: a wall particle's plus the thermal state
-/// and static half lists of `SubstrateHeat` (about 13 pairs of 8 B) and the heat stage's
-/// scratch; to be measured by the substrate benchmark.
-pub const BYTES_PER_SUBSTRATE: usize = 320;
+/// and static half lists of `SubstrateHeat` (13 pairs of 8 B) and the heat stage's scratch
+/// (`splat bench --substrate` measures 206 B over the `--heat` scene).
+pub const BYTES_PER_SUBSTRATE: usize = 220;
 
 fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])

@@ -381,7 +381,7 @@ fn isothermal_impact_records_the_spread_factor() {
 /// Issue 4: conduction across a slab between held walls matches the Fourier series within
 /// 1 % at the finest of three resolutions and converges at second order; the enthalpy
 /// account (particles plus heat into the walls) closes to rounding. Measured: error
-/// 3.6e-4, orders 2.07 and 2.04, balance 2.4e-15.
+/// 3.4e-4, order 2.11, balance 2.2e-15.
 #[test]
 fn conduction_matches_fourier_series_at_second_order() {
     let (out, m) = run_smoke("cases/verification/conduction_1d.toml", "cond");
@@ -567,4 +567,40 @@ fn contact_conductance_carries_h_c_per_area() {
         (q / expected - 1.0).abs() < 0.03,
         "substrate heat {q} against {expected}"
     );
+}
+
+/// Issue 4: a held wall given as a height field (flat, here) conducts like the plane it
+/// replaces: its particles get depths and normals from the height field, and the slab
+/// still matches the Fourier series within 1 %.
+#[test]
+fn held_height_field_wall_conducts_like_a_plane() {
+    let dir = scratch("hf_wall");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string("cases/verification/conduction_1d.toml")
+        .unwrap()
+        .replacen(
+            "shape = \"plane\"\npoint = [0.003, 0.003, 0.0]\nnormal = [0.0, 0.0, 1.0]\nsize = [0.006, 0.006]",
+            "shape = \"height_field\"\norigin = [0.0, 0.0]\nspacing = [0.003, 0.003]\n\
+             heights = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]",
+            1,
+        );
+    assert!(text.contains("height_field"));
+    let case = dir.join("hf.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("out");
+    let o = splat()
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--level",
+            "smoke",
+            "--no-frames",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e = metrics(&out)["conduction_error"].as_f64().unwrap();
+    assert!(e < 0.01, "conduction_error {e}");
 }

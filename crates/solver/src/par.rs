@@ -38,6 +38,21 @@ pub fn for_each_sum<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + S
     partial.iter().sum()
 }
 
+/// Like [`for_each`], and returns the maximum of the values `f` returns (NaN propagates).
+pub fn for_each_max<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + Sync) -> f64 {
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .map(|(c, chunk)| {
+            let base = c * CHUNK;
+            let mut m = f64::NEG_INFINITY;
+            for (k, o) in chunk.iter_mut().enumerate() {
+                m = nan_max(m, f(base + k, o));
+            }
+            m
+        })
+        .reduce(|| f64::NEG_INFINITY, nan_max)
+}
+
 /// Sum of `f(i)` over `0..n`, in fixed chunks combined in order.
 pub fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     let chunks = n.div_ceil(CHUNK);

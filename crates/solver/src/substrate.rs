@@ -101,34 +101,38 @@ impl SubstrateHeat {
         let members: Vec<u32> = (0..n as u32)
             .filter(|&k| s.substrate[k as usize] != NONE)
             .collect();
-        let full = neighbour_pairs(&members, x, kernel, domain);
-        // gamma_k = min(1, -3 / sum_l V_l |x_kl|^2 gf_kl) and the full-support bound.
+        let cells = Cells::new(&members, x, kernel, domain);
+        // Pass 1: gamma_k = min(1, -3 / sum_l V_l |x_kl|^2 gf_kl) and the full-support bound.
         let vol = &boundary.volume;
-        for (k, list) in &full {
+        for &k in &members {
             let (mut trace, mut sum) = (0.0, 0.0);
-            for &(l, gf) in list {
-                let r2 = domain.delta(&x[*k as usize], &x[l as usize]).norm_squared();
-                trace += vol[l as usize] * r2 * gf;
+            cells.partners(k, x, kernel, domain, |l, r, gf| {
+                trace += vol[l as usize] * r * r * gf;
                 sum -= vol[l as usize] * gf;
-            }
-            s.gamma[*k as usize] = if trace < 0.0 {
+            });
+            s.gamma[k as usize] = if trace < 0.0 {
                 (-3.0 / trace).min(1.0)
             } else {
                 1.0
             };
             s.full_support_sum = s.full_support_sum.max(sum);
         }
-        let mut at = 0usize;
+        // Pass 2: the half lists, partners in increasing order.
         s.offsets.push(0);
+        let mut list: Vec<(u32, f32)> = Vec::new();
+        let mut at = 0usize;
         for k in 0..n as u32 {
-            if at < full.len() && full[at].0 == k {
-                for &(l, gf) in &full[at].1 {
+            if at < members.len() && members[at] == k {
+                list.clear();
+                let ku = k as usize;
+                cells.partners(k, x, kernel, domain, |l, _, gf| {
                     if l > k {
-                        let (ku, lu) = (k as usize, l as usize);
-                        let g = 0.5 * (s.gamma[ku] + s.gamma[lu]);
-                        s.pairs.push((l, (vol[ku] * vol[lu] * gf * g) as f32));
+                        let g = 0.5 * (s.gamma[ku] + s.gamma[l as usize]);
+                        list.push((l, (vol[ku] * vol[l as usize] * gf * g) as f32));
                     }
-                }
+                });
+                list.sort_unstable_by_key(|e| e.0);
+                s.pairs.extend_from_slice(&list);
                 at += 1;
             }
             s.offsets.push(s.pairs.len() as u32);
@@ -189,76 +193,94 @@ pub fn contact_lattice_sum(kernel: &Kernel) -> f64 {
     total * s
 }
 
-/// Full neighbour lists (partner, gf) among `members` within the support, by sorting the
-/// members into cells of one support radius: (particle, list) in increasing particle order.
-fn neighbour_pairs(
-    members: &[u32],
-    x: &[Vec3],
-    kernel: &Kernel,
-    domain: &Domain,
-) -> Vec<(u32, Vec<(u32, f64)>)> {
-    let h = kernel.support_radius();
-    let size = domain.size();
-    let dims = [0, 1, 2].map(|a| ((size[a] / h).floor() as i64).max(1));
-    let cell = |p: &Vec3| -> [i64; 3] {
-        [0, 1, 2].map(|a| (((p[a] - domain.min[a]) / h).floor() as i64).clamp(0, dims[a] - 1))
-    };
-    let key = |c: [i64; 3]| (c[2] * dims[1] + c[1]) * dims[0] + c[0];
-    let mut sorted: Vec<(i64, u32)> = members
-        .iter()
-        .map(|&k| (key(cell(&x[k as usize])), k))
-        .collect();
-    sorted.sort_unstable();
-    let range = |kk: i64| {
-        let lo = sorted.partition_point(|e| e.0 < kk);
-        let hi = sorted.partition_point(|e| e.0 <= kk);
-        lo..hi
-    };
-    let mut out = Vec::with_capacity(members.len());
-    for &k in members {
-        let c = cell(&x[k as usize]);
-        let mut list = Vec::new();
-        let mut seen_cells: Vec<i64> = Vec::with_capacity(27);
+/// The substrate particles sorted into cells of one support radius, for the partner search
+/// done once at set-up.
+struct Cells {
+    dims: [i64; 3],
+    h: f64,
+    min: Vec3,
+    sorted: Vec<(i64, u32)>,
+}
+
+impl Cells {
+    fn new(members: &[u32], x: &[Vec3], kernel: &Kernel, domain: &Domain) -> Self {
+        let h = kernel.support_radius();
+        let size = domain.size();
+        let dims = [0, 1, 2].map(|a| ((size[a] / h).floor() as i64).max(1));
+        let mut c = Self {
+            dims,
+            h,
+            min: domain.min,
+            sorted: Vec::with_capacity(members.len()),
+        };
+        c.sorted = members
+            .iter()
+            .map(|&k| (c.key(c.cell(&x[k as usize])), k))
+            .collect();
+        c.sorted.sort_unstable();
+        c
+    }
+
+    fn cell(&self, p: &Vec3) -> [i64; 3] {
+        [0, 1, 2]
+            .map(|a| (((p[a] - self.min[a]) / self.h).floor() as i64).clamp(0, self.dims[a] - 1))
+    }
+
+    fn key(&self, c: [i64; 3]) -> i64 {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// Calls `f(l, r, gf)` for every member l != k within the support of k (edge pairs left
+    /// out, see [`EDGE`]).
+    fn partners(
+        &self,
+        k: u32,
+        x: &[Vec3],
+        kernel: &Kernel,
+        domain: &Domain,
+        mut f: impl FnMut(u32, f64, f64),
+    ) {
+        let c = self.cell(&x[k as usize]);
+        let mut seen = [i64::MIN; 27];
+        let mut nseen = 0;
         for dz in -1..=1 {
             for dy in -1..=1 {
                 for dx in -1..=1 {
                     let mut q = [c[0] + dx, c[1] + dy, c[2] + dz];
                     let mut inside = true;
-                    for a in 0..3 {
-                        if q[a] < 0 || q[a] >= dims[a] {
+                    for (a, qa) in q.iter_mut().enumerate() {
+                        if *qa < 0 || *qa >= self.dims[a] {
                             if domain.periodic[a] {
-                                q[a] = q[a].rem_euclid(dims[a]);
+                                *qa = qa.rem_euclid(self.dims[a]);
                             } else {
                                 inside = false;
                             }
                         }
                     }
-                    if !inside {
+                    let kk = self.key(q);
+                    if !inside || seen[..nseen].contains(&kk) {
                         continue;
                     }
-                    let kk = key(q);
-                    if seen_cells.contains(&kk) {
-                        continue;
-                    }
-                    seen_cells.push(kk);
-                    for e in &sorted[range(kk)] {
+                    seen[nseen] = kk;
+                    nseen += 1;
+                    let lo = self.sorted.partition_point(|e| e.0 < kk);
+                    for e in self.sorted[lo..].iter().take_while(|e| e.0 == kk) {
                         let l = e.1;
                         if l == k {
                             continue;
                         }
                         let r = domain.delta(&x[k as usize], &x[l as usize]).norm();
-                        let gf = kernel.grad_factor(r);
                         // Lattice partners two spacings away sit on the support's edge
                         // (gf ~ 1e-30 from rounding): left out, they would add 3 pairs each.
-                        if r < h * (1.0 - EDGE) && gf != 0.0 {
-                            list.push((l, gf));
+                        if r < self.h * (1.0 - EDGE) {
+                            let gf = kernel.grad_factor(r);
+                            if gf != 0.0 {
+                                f(l, r, gf);
+                            }
                         }
                     }
                 }
             }
         }
-        list.sort_unstable_by_key(|e| e.0);
-        out.push((k, list));
     }
-    out
 }

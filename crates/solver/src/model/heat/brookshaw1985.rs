@@ -22,12 +22,15 @@
 //! each material's exact inverse table after every substep.
 //!
 //! The pair conductance carries the moment normalisation (gamma_i + gamma_j) / 2 with
-//! gamma_i = min(1, -3 / sum_j V_j |x_ij|^2 gf_ij) over the conducting partners (the trace
-//! form of Bonet & Lok 1999, as the pressure gradient's): on the cubic-spline lattice the
-//! trace is 2 % too large, which made every long-wave decay rate 1.5 to 2 % too fast
-//! (measured: 1.013 of alpha k^2 at 40 spacings per wavelength without it). The clamp at 1
-//! leaves free surfaces and adiabatic walls, where the partner set is deficient, as they
-//! are; the pair mean keeps the pair heat antisymmetric.
+//! gamma_i = min(1, -3 / sum_j V_j |x_ij|^2 gf_ij) (the trace form of Bonet & Lok 1999, as
+//! the pressure gradient's), from the trace the neighbour search sums anyway (rest volumes,
+//! all listed partners; the pressure renormalisation's gamma where it ran): on the
+//! cubic-spline lattice the trace is 2 % too large, which made every long-wave decay rate
+//! 1.5 to 2 % too fast (measured: 1.013 of alpha k^2 at 40 spacings per wavelength without
+//! it). The clamp at 1 leaves free surfaces, where the support is deficient, as they are;
+//! the pair mean keeps the pair heat antisymmetric. Computing it here over the conducting
+//! partners cost a third of the stage (64 -> 29 ms per step for the 91k block, together
+//! with merging the stability and heat passes).
 //!
 //! Explicit (forward Euler) in substeps: the substep is at most half of 1 / max_i D_i with
 //! D_i = sum_j V_j K_ij |gf_ij| / (rho_i c_i), c_i = dh/dT at T_i. 1 / D_i is the bound under
@@ -138,7 +141,8 @@ pub struct Brookshaw1985 {
     pub wall_heat: f64,
     /// Substeps of the last step.
     pub substeps: u32,
-    q: Vec<f64>,
+    rate: Vec<[f64; 3]>,
+    volume: Vec<f64>,
     lambda: Vec<f64>,
     gamma: Vec<f64>,
     q_sub: Vec<f64>,
@@ -162,7 +166,8 @@ impl Brookshaw1985 {
             wall_geometry: Vec::new(),
             wall_heat: 0.0,
             substeps: 0,
-            q: Vec::new(),
+            rate: Vec::new(),
+            volume: Vec::new(),
             lambda: Vec::new(),
             gamma: Vec::new(),
             q_sub: Vec::new(),
@@ -226,7 +231,7 @@ impl Stage for Brookshaw1985 {
         };
         let n = p.len();
         let nbnd = ctx.boundary.len();
-        self.q.resize(n, 0.0);
+        self.rate.resize(n, [0.0; 3]);
         self.lambda.resize(n, 0.0);
         self.gamma.resize(n, 1.0);
         let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
@@ -238,31 +243,32 @@ impl Stage for Brookshaw1985 {
             self.q_sub.resize(nbnd, 0.0);
             self.lambda_sub.resize(nbnd, 0.0);
         }
+        // gamma_i from the search's trace sum_j w_j |x_ij|^2 gf_ij (rest volumes, all
+        // listed partners), or the pressure renormalisation's gamma where it ran: the same
+        // lattice moment, computed once per step for free.
         {
-            let conducts = |k: usize| sub.as_deref().is_some_and(|s| s.conducts(k));
-            let pr = &*p;
-            let (contacts, index_of) = (&self.contacts, &self.index_of);
+            let trace = &nb.gradient_trace;
+            let ready = nb.gamma_ready;
             par::for_each(&mut self.gamma, |i, g| {
-                let mut trace = 0.0;
-                visit(i, nb, pr, contacts, index_of, |q| match q {
-                    Partner::Dynamic(j, gf) => {
-                        let v = if pr.phase[j] == Phase::Fluid {
-                            pr.mass[j] / pr.density[j]
-                        } else {
-                            pr.rest_volume[j]
-                        };
-                        trace += v * domain.delta(&pr.x[i], &pr.x[j]).norm_squared() * gf;
-                    }
-                    Partner::Boundary(k, gf) => {
-                        if walls[bwall[k] as usize].is_some() || conducts(k) {
-                            trace += bvol[k] * domain.delta(&pr.x[i], &bx[k]).norm_squared() * gf;
-                        }
-                    }
-                });
-                *g = if trace < 0.0 {
-                    (-3.0 / trace).min(1.0)
+                *g = if ready {
+                    trace[i]
+                } else if trace[i] < 0.0 {
+                    (-3.0 / trace[i]).min(1.0)
                 } else {
                     1.0
+                };
+            });
+        }
+        // Volumes, once per step: m / rho, and the rest volume for rigid particles (their
+        // SPH density sums only fluid neighbours).
+        self.volume.resize(n, 0.0);
+        {
+            let pr = &*p;
+            par::for_each(&mut self.volume, |i, v| {
+                *v = if pr.phase[i] == Phase::Fluid {
+                    pr.mass[i] / pr.density[i]
+                } else {
+                    pr.rest_volume[i]
                 };
             });
         }
@@ -289,18 +295,20 @@ impl Stage for Brookshaw1985 {
             }
             let (lambda, lambda_sub, gamma) = (&self.lambda, &self.lambda_sub, &self.gamma);
             let sref = sub.as_deref();
-            let (t, mass, rho, x) = (&p.temperature, &p.mass, &p.density, &p.x);
+            let (t, mass, x) = (&p.temperature, &p.mass, &p.x);
             let pr = &*p;
             let (contacts, index_of) = (&self.contacts, &self.index_of);
-            // Rigid particles keep their rest volume (their SPH density sums only fluid).
-            let vol = |i: usize| {
-                if pr.phase[i] == Phase::Fluid {
-                    mass[i] / rho[i]
+            let volume = &self.volume;
+            let vol = |i: usize| volume[i];
+            // The harmonic mean 4 a b / (a + b); 2 a without a division for equal partners
+            // (one material at one conductivity: the common case).
+            let harmonic = |a: f64, b: f64| {
+                if a == b {
+                    2.0 * a
                 } else {
-                    pr.rest_volume[i]
+                    4.0 * a * b / (a + b)
                 }
             };
-            let harmonic = |a: f64, b: f64| 4.0 * a * b / (a + b);
             // Harmonic-mean conductance of a fluid pair, with the moment normalisation.
             let conductance =
                 |i: usize, j: usize| 0.5 * (gamma[i] + gamma[j]) * harmonic(lambda[i], lambda[j]);
@@ -315,21 +323,32 @@ impl Stage for Brookshaw1985 {
                 }
                 (kk, s.temperature[k])
             };
-            // D_i [1/s] of the monotonicity bound, fluid and substrate.
-            let d_fluid = par::max(n, |i| {
-                let mut d = 0.0;
-                visit(i, nb, pr, contacts, index_of, |q| match q {
-                    Partner::Dynamic(j, gf) => d -= vol(j) * conductance(i, j) * gf,
+            // One pass: each particle's heat rate [W] (all partners, the held-wall part
+            // and the substrate part apart) and D_i [1/s] of the monotonicity bound.
+            let d_fluid = par::for_each_max(&mut self.rate, |i, r| {
+                let vi = vol(i);
+                let (mut dyn_rate, mut wall_rate, mut sub_rate, mut d) = (0.0, 0.0, 0.0, 0.0);
+                visit(i, nb, pr, contacts, index_of, |e| match e {
+                    Partner::Dynamic(j, gf) => {
+                        let kv = vol(j) * conductance(i, j) * gf;
+                        dyn_rate += kv * (t[i] - t[j]);
+                        d -= kv;
+                    }
                     Partner::Boundary(k, gf) => {
-                        if walls[bwall[k] as usize].is_some() {
-                            d -= bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
-                        } else if let Some(s) = sref.filter(|s| s.conducts(k)) {
-                            d -= bvol[k] * with_substrate(s, i, k).0 * gf;
+                        if let Some(tw) = walls[bwall[k] as usize] {
+                            let kv = bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
+                            wall_rate += kv * (t[i] - tw);
+                            d -= kv;
+                        } else if let Some(sb) = sref.filter(|sb| sb.conducts(k)) {
+                            let (kk, tk) = with_substrate(sb, i, k);
+                            sub_rate += bvol[k] * kk * gf * (t[i] - tk);
+                            d -= bvol[k] * kk * gf;
                         }
                     }
                 });
-                let c = mats[p.material[i] as usize].enthalpy.slope(t[i]);
-                d * vol(i) / (mass[i] * c)
+                *r = [vi * (dyn_rate + wall_rate), vi * wall_rate, vi * sub_rate];
+                let c = mats[pr.material[i] as usize].enthalpy.slope(t[i]);
+                d * vi / (mass[i] * c)
             });
             let d_sub = sref.map_or(0.0, |s| {
                 par::max(nbnd, |k| {
@@ -347,32 +366,14 @@ impl Stage for Brookshaw1985 {
             } else {
                 remaining
             };
-            // Heat into fluid particle i from substrate particle k this substep [J].
+            // Heat into fluid particle i from substrate particle k this substep [J] (the
+            // substrate's side, pair by pair).
             let fs_heat = |s: &SubstrateHeat, i: usize, k: usize, gf: f64| -> f64 {
                 let (kk, tk) = with_substrate(s, i, k);
-                (vol(i) * bvol[k]) * kk * (t[i] - tk) * gf * h
+                vol(i) * (bvol[k] * kk * gf * (t[i] - tk)) * h
             };
-            // Heat into each fluid particle this substep [J]; the held-wall part separately
-            // for the account (summed in a fixed order: deterministic).
-            let wall_q = par::for_each_sum(&mut self.q, |i, q| {
-                let vi = vol(i);
-                let (mut s, mut w, mut from_substrate) = (0.0, 0.0, 0.0);
-                visit(i, nb, pr, contacts, index_of, |e| match e {
-                    Partner::Dynamic(j, gf) => {
-                        s += (vi * vol(j)) * conductance(i, j) * (t[i] - t[j]) * gf;
-                    }
-                    Partner::Boundary(k, gf) => {
-                        if let Some(tw) = walls[bwall[k] as usize] {
-                            let dt = (t[i] - tw) * mirror(&x[i], k);
-                            w += (vi * bvol[k]) * (2.0 * gamma[i] * lambda[i]) * dt * gf;
-                        } else if let Some(sb) = sref.filter(|sb| sb.conducts(k)) {
-                            from_substrate += fs_heat(sb, i, k, gf);
-                        }
-                    }
-                });
-                *q = (s + w) * h + from_substrate;
-                -w * h
-            });
+            let rate = &self.rate;
+            let wall_q = -par::sum(n, |i| rate[i][1]) * h;
             let mut held_q = 0.0;
             if let Some(s) = sref {
                 // Substrate pairs (half lists) and the fluid's heat, scattered in a fixed
@@ -407,9 +408,11 @@ impl Stage for Brookshaw1985 {
             self.wall_heat += wall_q + held_q;
             step_wall_heat += wall_q + held_q;
             {
-                let q = &self.q;
+                let rate = &self.rate;
                 let (mass, mat) = (&p.mass, &p.material);
-                par::for_each(&mut p.enthalpy, |i, e| *e += q[i] / mass[i]);
+                par::for_each(&mut p.enthalpy, |i, e| {
+                    *e += (rate[i][0] * h + rate[i][2] * h) / mass[i];
+                });
                 let e = &p.enthalpy;
                 par::for_each(&mut p.temperature, |i, t| {
                     *t = mats[mat[i] as usize].temperature.eval(e[i]);
