@@ -533,34 +533,32 @@ fn heat_with_a_substrate_is_bitwise_identical_with_one_and_two_threads() {
 /// resistance-dominated limit (h_c sqrt(alpha t) / lambda = 0.005) the substrate takes
 /// h_c (T_a - T_b) A t within 3 %. Measured: 0.990 (0.60 before the lattice's contact sum
 /// entered the pair conductance).
+/// Runs `case` at the smoke level with the first `from` replaced by `to` (no frames);
+/// returns its metrics.
+fn run_modified(
+    case: &str,
+    from: &str,
+    to: &str,
+    tag: &str,
+) -> serde_json::Map<String, serde_json::Value> {
+    let dir = scratch(tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(case).unwrap();
+    assert!(text.contains(from), "{from:?} not in {case}");
+    let modified = dir.join("case.toml");
+    std::fs::write(&modified, text.replacen(from, to, 1)).unwrap();
+    let (_, m) = run_smoke(modified.to_str().unwrap(), &format!("{tag}_out"));
+    m
+}
+
 #[test]
 fn contact_conductance_carries_h_c_per_area() {
-    let dir = scratch("hc");
-    let text = std::fs::read_to_string("cases/verification/contact_substrate.toml")
-        .unwrap()
-        .replacen(
-            "bottom = \"adiabatic\"",
-            "bottom = \"adiabatic\"\ncontact_conductance = 100.0",
-            1,
-        );
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("hc.toml");
-    std::fs::write(&case, text).unwrap();
-    let out = dir.join("out");
-    let o = splat()
-        .args([
-            "run",
-            case.to_str().unwrap(),
-            "--level",
-            "smoke",
-            "--no-frames",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let m = metrics(&out);
+    let m = run_modified(
+        "cases/verification/contact_substrate.toml",
+        "bottom = \"adiabatic\"",
+        "bottom = \"adiabatic\"\ncontact_conductance = 100.0",
+        "hc",
+    );
     let q = m["substrate_heat"].as_f64().unwrap();
     let expected = 100.0 * 2200.0 * 0.6e-3 * 0.6e-3 * 0.2;
     assert!(
@@ -574,33 +572,13 @@ fn contact_conductance_carries_h_c_per_area() {
 /// still matches the Fourier series within 1 %.
 #[test]
 fn held_height_field_wall_conducts_like_a_plane() {
-    let dir = scratch("hf_wall");
-    std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string("cases/verification/conduction_1d.toml")
-        .unwrap()
-        .replacen(
-            "shape = \"plane\"\npoint = [0.003, 0.003, 0.0]\nnormal = [0.0, 0.0, 1.0]\nsize = [0.006, 0.006]",
-            "shape = \"height_field\"\norigin = [0.0, 0.0]\nspacing = [0.003, 0.003]\n\
-             heights = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]",
-            1,
-        );
-    assert!(text.contains("height_field"));
-    let case = dir.join("hf.toml");
-    std::fs::write(&case, text).unwrap();
-    let out = dir.join("out");
-    let o = splat()
-        .args([
-            "run",
-            case.to_str().unwrap(),
-            "--level",
-            "smoke",
-            "--no-frames",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let e = metrics(&out)["conduction_error"].as_f64().unwrap();
+    let m = run_modified(
+        "cases/verification/conduction_1d.toml",
+        "shape = \"plane\"\npoint = [0.003, 0.003, 0.0]\nnormal = [0.0, 0.0, 1.0]\nsize = [0.006, 0.006]",
+        "shape = \"height_field\"\norigin = [0.0, 0.0]\nspacing = [0.003, 0.003]\n\
+         heights = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]",
+        "hf_wall",
+    );
+    let e = m["conduction_error"].as_f64().unwrap();
     assert!(e < 0.01, "conduction_error {e}");
 }
