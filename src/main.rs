@@ -1,4 +1,4 @@
-//! The `splat` command line: run | check | bench.
+//! The `splat` command line: run | reproduce | check | bench.
 
 use clap::{Parser, Subcommand};
 use splat::case::{Level, load_case};
@@ -29,6 +29,30 @@ enum Command {
         /// Output directory (default runs/<case name>/<level>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Skip the VTU frames.
+        #[arg(long)]
+        no_frames: bool,
+    },
+    /// Run every case in cases/paper/, each into DIR/<case name>/.
+    Reproduce {
+        /// Resolution level: smoke, coarse or paper.
+        #[arg(long, default_value = "coarse")]
+        level: Level,
+        /// Output directory (default reports/<level>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Only these cases (comma-separated names, e.g. flat_wall,preheated_300K).
+        #[arg(long)]
+        only: Option<String>,
+        /// Only every N-th case starting at the K-th (1-based), e.g. 2/3, for job arrays.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Folder of the paper cases.
+        #[arg(long, default_value = "cases/paper")]
+        cases: PathBuf,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -138,6 +162,7 @@ fn main() -> ExitCode {
                     level,
                     out: out.clone(),
                     frames: !no_frames,
+                    progress: None,
                 },
             ) {
                 Ok(s) => {
@@ -156,6 +181,55 @@ fn main() -> ExitCode {
                 Err(splat::RunError::Case(e)) => fail(2, &e.to_string()),
                 Err(e @ splat::RunError::Setup(_)) => fail(2, &e.to_string()),
                 Err(e) => fail(3, &e.to_string()),
+            }
+        }),
+        Command::Reproduce {
+            level,
+            out,
+            only,
+            shard,
+            cases,
+            threads,
+            no_frames,
+        } => with_threads(threads, || {
+            let shard = match shard.as_deref().map(splat::reproduce::parse_shard) {
+                Some(Err(e)) => return fail(2, &e),
+                Some(Ok(s)) => Some(s),
+                None => None,
+            };
+            let opts = splat::reproduce::ReproduceOptions {
+                cases,
+                level,
+                out: out.unwrap_or_else(|| PathBuf::from("reports").join(level.as_str())),
+                only: only.map(|s| s.split(',').map(|n| n.trim().to_string()).collect()),
+                shard,
+                frames: !no_frames,
+            };
+            match splat::reproduce::reproduce(&opts) {
+                Err(e) => fail(2, &e),
+                Ok(outcomes) => {
+                    let mut failed = 0;
+                    for (name, r) in &outcomes {
+                        match r {
+                            Ok(line) => println!("{name}: ok, {line}"),
+                            Err(e) => {
+                                failed += 1;
+                                println!("{name}: FAILED: {e}");
+                            }
+                        }
+                    }
+                    println!(
+                        "reproduce: {} of {} cases ran to their end time at level {level}; outputs in {}",
+                        outcomes.len() - failed,
+                        outcomes.len(),
+                        opts.out.display()
+                    );
+                    if failed > 0 {
+                        ExitCode::from(3)
+                    } else {
+                        ExitCode::SUCCESS
+                    }
+                }
             }
         }),
         Command::Check { case, level, json } => {

@@ -20,6 +20,62 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Write VTU frames (off for quick checks).
     pub frames: bool,
+    /// Report progress on stderr (`splat reproduce`).
+    pub progress: Option<Progress>,
+}
+
+/// Progress reporting of a run: a bar redrawn in place on a terminal, else a plain line
+/// every tenth of the simulated time.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    name: String,
+    terminal: bool,
+}
+
+impl Progress {
+    /// Progress of the case `name` on stderr.
+    pub fn new(name: &str) -> Self {
+        use std::io::IsTerminal;
+        Self {
+            name: name.to_string(),
+            terminal: std::io::stderr().is_terminal(),
+        }
+    }
+
+    /// Reports simulated time `t` of `end` after `steps` steps and `secs` of wall time;
+    /// `last` is the tenth last reported (plain lines), updated.
+    fn report(&self, t: f64, end: f64, steps: u64, secs: f64, last: &mut i64) {
+        let f = (t / end).clamp(0.0, 1.0);
+        let rate = if secs > 0.0 { steps as f64 / secs } else { 0.0 };
+        let eta = if f > 0.0 {
+            format!("{:.0} s", secs * (1.0 - f) / f)
+        } else {
+            "?".to_string()
+        };
+        let text = format!(
+            "{}: t = {t:.3e} / {end:.3e} s ({:.0} %), {steps} steps, {rate:.0} steps/s, ETA {eta}",
+            self.name,
+            100.0 * f
+        );
+        if self.terminal {
+            let width = 30;
+            let done = (f * width as f64) as usize;
+            eprint!(
+                "\r[{}{}] {text}",
+                "#".repeat(done),
+                " ".repeat(width - done)
+            );
+            if f >= 1.0 {
+                eprintln!();
+            }
+        } else {
+            let tenth = (10.0 * f).floor() as i64;
+            if tenth > *last {
+                *last = tenth;
+                eprintln!("{text}");
+            }
+        }
+    }
 }
 
 /// What a finished run reports.
@@ -87,6 +143,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         header.push("solid_fraction");
     }
     let mut substrate_t_max: f64 = 0.0;
+    let mut interface_t_max: f64 = 0.0;
     let substrate_dir = opts.out.join("substrate");
     if substrate && opts.frames {
         std::fs::create_dir_all(&substrate_dir).map_err(|e| RunError::io(&substrate_dir, e))?;
@@ -130,6 +187,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
 
     let mut next_out = 0.0;
     let mut frame = 0usize;
+    let mut reported = -1i64;
     let eps = 1e-9 * case.end_time;
     loop {
         let t = solver.time();
@@ -164,6 +222,8 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     .map(|k| sub.temperature[k])
                     .fold(f64::NEG_INFINITY, f64::max);
                 substrate_t_max = substrate_t_max.max(t_max);
+                interface_t_max =
+                    interface_t_max.max(analysis::interface_temperature(&solver, case));
                 row.extend([t_max, sub.total_enthalpy() - substrate_h0]);
             }
             if solidification {
@@ -214,6 +274,10 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 "series row and header differ"
             );
             series.row(&row);
+            if let Some(p) = &opts.progress {
+                let secs = wall.elapsed().as_secs_f64();
+                p.report(t, case.end_time, solver.steps(), secs, &mut reported);
+            }
             if opts.frames {
                 let name = format!("{frame:05}.vtu");
                 write_frame(&solver, &frames_dir.join(&name), heat)?;
@@ -276,6 +340,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if let Some(sub) = &solver.substrate {
         metrics.insert("substrate_particles".into(), sub.count() as f64);
         metrics.insert("substrate_temperature_max".into(), substrate_t_max);
+        metrics.insert("max_interface_temperature".into(), interface_t_max);
         metrics.insert("substrate_heat".into(), sub.total_enthalpy() - substrate_h0);
     }
     if heat {
@@ -328,9 +393,19 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Sphericity {}) => {
             metrics.insert("sphericity".into(), analysis::sphericity(&solver));
         }
-        Some(Analysis::Spread { .. }) => {
+        Some(Analysis::Spread {
+            diameter,
+            surface_z,
+        }) => {
             metrics.insert("spread_factor_max".into(), spread_max.0);
             metrics.insert("spread_factor_max_time".into(), spread_max.1);
+            let xi = analysis::spread_factor(&solver, surface_z, diameter);
+            metrics.insert("spread_factor".into(), xi);
+            metrics.insert("splat_diameter".into(), xi * diameter);
+            metrics.insert(
+                "splat_height".into(),
+                analysis::splat_height(&solver, surface_z),
+            );
         }
         Some(Analysis::OscillatingDroplet {}) => {
             let m = &case.materials[0];

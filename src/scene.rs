@@ -64,11 +64,13 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
                 diameter,
                 stretch,
                 velocity,
+                surface_inset,
                 ..
-            } => (
-                sampling::ellipsoid(v3(*center), v3(*stretch) * (0.5 * diameter), s),
-                v3(*velocity),
-            ),
+            } => {
+                // The inset shrinks every semi-axis by inset x r (exact for a sphere).
+                let semi = v3(*stretch) * (0.5 * diameter) - Vec3::repeat(surface_inset * r);
+                (sampling::ellipsoid(v3(*center), semi, s), v3(*velocity))
+            }
         };
         for x in xs {
             fluid.push_fluid(x, v, vol, rho, m as u16);

@@ -869,3 +869,28 @@ fn solidification_keys_validate() {
         "materials[0].darcy_constant",
     );
 }
+
+/// Issue 5: `fluid[].surface_inset` (sphere) is read in particle radii and bounded.
+#[test]
+fn surface_inset_parses_and_is_bounded() {
+    let case = parse(&full_with(
+        "diameter = 0.2",
+        "diameter = 0.2\nsurface_inset = 0.5",
+    ))
+    .unwrap();
+    match &case.fluid[1] {
+        FluidBody::Sphere { surface_inset, .. } => assert_eq!(*surface_inset, 0.5),
+        other => panic!("expected a sphere, got {other:?}"),
+    }
+    assert_fails(
+        &full_with("diameter = 0.2", "diameter = 0.2\nsurface_inset = 3.0"),
+        "fluid[1].surface_inset",
+    );
+    assert_fails(
+        &full_with(
+            "max = [0.5, 0.5, 0.5]",
+            "max = [0.5, 0.5, 0.5]\nsurface_inset = 0.5",
+        ),
+        "fluid[0]",
+    );
+}

@@ -582,3 +582,90 @@ fn held_height_field_wall_conducts_like_a_plane() {
     let e = m["conduction_error"].as_f64().unwrap();
     assert!(e < 0.01, "conduction_error {e}");
 }
+
+/// Issue 5: `splat reproduce --level smoke` runs every paper case to its end time, each
+/// into its own folder, with the metrics the report needs; `--only` and `--shard` select.
+#[test]
+fn reproduce_runs_every_paper_case_at_smoke() {
+    let out = scratch("reproduce");
+    let o = splat()
+        .args(["reproduce", "--level", "smoke", "--no-frames", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let cases: Vec<String> = std::fs::read_dir("cases/paper")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert!(cases.len() >= 3);
+    for name in &cases {
+        assert!(stdout.contains(&format!("{name}: ok")), "{stdout}");
+        let m = metrics(&out.join(name));
+        for key in [
+            "spread_factor",
+            "splat_diameter",
+            "splat_height",
+            "solid_fraction",
+            "particles",
+            "steps",
+            "wall_seconds",
+        ] {
+            assert!(m.contains_key(key), "{name}: {key} missing");
+        }
+        let t = m["sim_time"].as_f64().unwrap();
+        assert!((t - 4e-6).abs() < 1e-12, "{name} ran to {t}");
+        if name.starts_with("preheated") {
+            let ti = m["max_interface_temperature"].as_f64().unwrap();
+            assert!(ti > 500.0 && ti < 2500.0, "{name}: interface {ti}");
+        }
+    }
+    let list = |args: &[&str]| {
+        let o = splat()
+            .args(["reproduce", "--level", "smoke", "--no-frames", "--out"])
+            .arg(out.join("sel"))
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, _, err) = list(&["--only", "no_such_case"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("no_such_case"), "{err}");
+    let (code, _, err) = list(&["--shard", "3/2"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--shard"), "{err}");
+}
+
+/// Issue 5: at the paper level the particle counts match the seed within 2 %: droplet
+/// 91,136, preheated cases 1,972,736 in all with a 1,881,600-particle substrate.
+#[test]
+fn paper_level_counts_match_the_seed() {
+    let check = |case: &str| {
+        let o = splat()
+            .args(["check", case, "--level", "paper", "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let near = |got: f64, want: f64| (got / want - 1.0).abs() < 0.02;
+    let flat = check("cases/paper/flat_wall.toml");
+    assert!(
+        near(flat["fluid_particles"].as_f64().unwrap(), 91136.0),
+        "{flat}"
+    );
+    for t in ["300K", "900K"] {
+        let v = check(&format!("cases/paper/preheated_{t}.toml"));
+        assert_eq!(v["substrate_particles"].as_u64(), Some(1_881_600), "{v}");
+        assert!(near(v["particles"].as_f64().unwrap(), 1_972_736.0), "{v}");
+        assert!(near(v["fluid_particles"].as_f64().unwrap(), 91136.0), "{v}");
+    }
+}

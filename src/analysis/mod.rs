@@ -312,3 +312,31 @@ pub fn solid_fraction(solver: &Solver) -> f64 {
         .fold(0.0, |s, i| s + p.mass[i]);
     if total > 0.0 { rigid / total } else { 0.0 }
 }
+
+/// Height of the splat above a wall at z = `surface` [m]: the 99th percentile of the
+/// droplet particles' heights plus one particle radius (the percentile ignores a few
+/// splashed strays; issue 6 takes the deposited cluster instead).
+pub fn splat_height(solver: &Solver, surface: f64) -> f64 {
+    let p = &solver.particles;
+    let mut z: Vec<f64> = p.x.iter().map(|x| x.z - surface).collect();
+    if z.is_empty() {
+        return 0.0;
+    }
+    z.sort_unstable_by(f64::total_cmp);
+    let k = ((0.99 * z.len() as f64) as usize).min(z.len() - 1);
+    z[k] + solver.params().particle_radius
+}
+
+/// Highest temperature of the substrate's contact layer [K]: substrate particles within one
+/// lattice spacing below the top of `substrates[0]` (0 without a substrate).
+pub fn interface_temperature(solver: &Solver, case: &Case) -> f64 {
+    let (Some(sub), Some(spec)) = (&solver.substrate, case.substrates.first()) else {
+        return 0.0;
+    };
+    let s = 2.0 * solver.params().particle_radius;
+    let bx = solver.boundary.x();
+    (0..sub.substrate.len())
+        .filter(|&k| sub.conducts(k) && bx[k].z > spec.max[2] - s)
+        .map(|k| sub.temperature[k])
+        .fold(0.0, f64::max)
+}

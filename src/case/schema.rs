@@ -395,6 +395,9 @@ pub enum FluidBody {
         /// Stretch factor per axis (dimensionless): the body is the ellipsoid with semi-axes
         /// diameter / 2 * stretch. Default [1, 1, 1]; each > 0.
         stretch: Vec3,
+        /// Lattice points are kept at least this many particle radii inside the surface
+        /// (dimensionless). Default 0 (the point-in-body test, volume-true); in [0, 2].
+        surface_inset: f64,
         /// Initial velocity in m/s. Default zero; finite.
         velocity: Vec3,
         /// Initial temperature in K. Default 300; finite, > 0.

@@ -90,6 +90,7 @@ struct FluidRaw {
     center: Option<Vec3>,
     diameter: Option<f64>,
     stretch: Option<Vec3>,
+    surface_inset: Option<f64>,
     velocity: Option<Vec3>,
     temperature: Option<f64>,
 }
@@ -104,6 +105,7 @@ impl TryFrom<FluidRaw> for FluidBody {
             ("center", r.center.is_some()),
             ("diameter", r.diameter.is_some()),
             ("stretch", r.stretch.is_some()),
+            ("surface_inset", r.surface_inset.is_some()),
         ];
         let velocity = r.velocity.unwrap_or_default();
         let temperature = r.temperature.unwrap_or(DEFAULT_TEMPERATURE);
@@ -126,7 +128,13 @@ impl TryFrom<FluidRaw> for FluidBody {
             FluidShape::Sphere => {
                 let t = "shape = \"sphere\"";
                 let keys = [
-                    "shape", "material", "center", "diameter", "stretch", "velocity",
+                    "shape",
+                    "material",
+                    "center",
+                    "diameter",
+                    "stretch",
+                    "surface_inset",
+                    "velocity",
                 ];
                 only(t, &present, &keys)?;
                 FluidBody::Sphere {
@@ -134,6 +142,7 @@ impl TryFrom<FluidRaw> for FluidBody {
                     center: need(t, "center", r.center)?,
                     diameter: need(t, "diameter", r.diameter)?,
                     stretch: r.stretch.unwrap_or([1.0; 3]),
+                    surface_inset: r.surface_inset.unwrap_or(0.0),
                     velocity,
                     temperature,
                 }

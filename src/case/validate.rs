@@ -341,8 +341,17 @@ fn fluid(case: &Case) -> V {
                 diameter,
                 stretch,
                 velocity,
+                surface_inset,
                 ..
             } => {
+                if !(0.0..=2.0).contains(surface_inset) {
+                    bad(
+                        format!("{p}.surface_inset"),
+                        format!(
+                            "expected a number of particle radii in [0, 2], got {surface_inset}"
+                        ),
+                    )?;
+                }
                 finite_all(&format!("{p}.center"), center)?;
                 positive(&format!("{p}.diameter"), *diameter)?;
                 finite_all(&format!("{p}.velocity"), velocity)?;

@@ -1,0 +1,122 @@
+//! `splat reproduce`: every case in `cases/paper/`, each into its own folder.
+
+use crate::case::{Level, load_case};
+use crate::run::{Progress, RunOptions, run};
+use std::path::{Path, PathBuf};
+
+/// Options of `splat reproduce`.
+#[derive(Clone, Debug)]
+pub struct ReproduceOptions {
+    /// Folder holding the paper cases.
+    pub cases: PathBuf,
+    /// Resolution level.
+    pub level: Level,
+    /// Output folder; each case writes into `<out>/<case name>/`.
+    pub out: PathBuf,
+    /// Only these case names (None: all).
+    pub only: Option<Vec<String>>,
+    /// (K, N): only every N-th case starting at the K-th (1-based), after `only`.
+    pub shard: Option<(usize, usize)>,
+    /// Write VTU frames.
+    pub frames: bool,
+}
+
+/// One case's outcome: (case name, Ok(metrics line) or Err(message)).
+pub type CaseOutcome = (String, Result<String, String>);
+
+/// The case files `opts` selects, in name order.
+pub fn select(opts: &ReproduceOptions) -> Result<Vec<PathBuf>, String> {
+    let dir = std::fs::read_dir(&opts.cases)
+        .map_err(|e| format!("{}: cannot list cases: {e}", opts.cases.display()))?;
+    let mut files: Vec<PathBuf> = dir
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    if let Some(only) = &opts.only {
+        for name in only {
+            if !files.iter().any(|f| stem(f) == *name) {
+                return Err(format!(
+                    "--only: no case {name:?} in {} (have {})",
+                    opts.cases.display(),
+                    files.iter().map(|f| stem(f)).collect::<Vec<_>>().join(", ")
+                ));
+            }
+        }
+        files.retain(|f| only.contains(&stem(f)));
+    }
+    if let Some((k, n)) = opts.shard {
+        files = files
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % n == k - 1)
+            .map(|(_, f)| f)
+            .collect();
+    }
+    Ok(files)
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Runs the selected cases one after the other; a failing case does not stop the others.
+pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
+    let files = select(opts)?;
+    let mut outcomes = Vec::new();
+    for (i, file) in files.iter().enumerate() {
+        let name = stem(file);
+        eprintln!("[{}/{}] {name} ({})", i + 1, files.len(), opts.level);
+        let result = load_case(file)
+            .map_err(|e| e.to_string())
+            .and_then(|case| {
+                let ro = RunOptions {
+                    level: opts.level,
+                    out: opts.out.join(&case.name),
+                    frames: opts.frames,
+                    progress: Some(Progress::new(&case.name)),
+                };
+                run(&case, &ro).map_err(|e| e.to_string())
+            })
+            .map(|s| summary(&s.metrics));
+        outcomes.push((name, result));
+    }
+    Ok(outcomes)
+}
+
+/// The one-line summary of a finished case.
+fn summary(m: &std::collections::BTreeMap<String, f64>) -> String {
+    let mut parts = vec![format!(
+        "{} particles, {} steps, {:.1} s",
+        m.get("particles").copied().unwrap_or(0.0),
+        m.get("steps").copied().unwrap_or(0.0),
+        m.get("wall_seconds").copied().unwrap_or(0.0)
+    )];
+    for (key, label) in [
+        ("spread_factor", "spread factor"),
+        ("spread_factor_max", "max"),
+        ("solid_fraction", "solid fraction"),
+        ("max_interface_temperature", "interface max [K]"),
+    ] {
+        if let Some(v) = m.get(key) {
+            parts.push(format!("{label} {v:.3}"));
+        }
+    }
+    parts.join(", ")
+}
+
+/// Parses `K/N` (1 <= K <= N).
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("--shard: expected K/N with 1 <= K <= N, got {s:?}");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if k == 0 || n == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
