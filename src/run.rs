@@ -149,6 +149,8 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         std::fs::create_dir_all(&substrate_dir).map_err(|e| RunError::io(&substrate_dir, e))?;
     }
     let mut wall_heat = 0.0;
+    // Enthalpy brought in by bodies released during the run [J].
+    let mut injected = 0.0;
     let conduction = analysis::Conduction1d::of(case);
     let stefan = analysis::Stefan::of(case);
     // Largest relative front error over the output times of the run's second half.
@@ -185,6 +187,16 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let mut settle_max_v: f64 = 0.0;
     let mut settled = analysis::HydrostaticProfile::default();
 
+    // Bodies still to be released, in release order.
+    let r = case.particle_radius(opts.level)?;
+    let mut pending: Vec<usize> = (0..case.fluid.len())
+        .filter(|&k| case.fluid[k].release_time() > 0.0)
+        .collect();
+    pending.sort_by(|&a, &b| {
+        case.fluid[a]
+            .release_time()
+            .total_cmp(&case.fluid[b].release_time())
+    });
     let mut next_out = 0.0;
     let mut frame = 0usize;
     let mut reported = -1i64;
@@ -296,6 +308,14 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         if t >= case.end_time - eps {
             break;
         }
+        // Bodies released by now join before the step.
+        while let Some(&k) = pending.first() {
+            if case.fluid[k].release_time() > t + eps {
+                break;
+            }
+            pending.remove(0);
+            injected += release(case, &mut solver, k, r)?;
+        }
         let cap = next_out.min(case.end_time) - t;
         let info = solver
             .step_capped(cap)
@@ -346,8 +366,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if heat {
         metrics.insert("heat_substeps_mean".into(), run_stats.mean_heat_substeps());
         metrics.insert("wall_heat".into(), wall_heat);
-        // Energy account: enthalpy now plus heat given to held walls against the start.
-        let balance = total_enthalpy(&solver) + wall_heat - enthalpy_0;
+        // Energy account: enthalpy now plus heat given to held walls against the start and
+        // what released bodies brought.
+        let balance = total_enthalpy(&solver) + wall_heat - enthalpy_0 - injected;
         metrics.insert(
             "enthalpy_balance_error".into(),
             (balance / enthalpy_0).abs(),
@@ -469,6 +490,26 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let mp = opts.out.join("metrics.json");
     write_atomic(&mp, json.as_bytes()).map_err(|e| RunError::io(&mp, e))?;
     Ok(RunSummary { metrics })
+}
+
+/// Adds fluid body `k` of `case` to the solver (particle radius r), with its temperature
+/// and, when heat runs, its enthalpy.
+fn release(case: &Case, solver: &mut Solver, k: usize, r: f64) -> Result<f64, RunError> {
+    let b = crate::scene::sample_body(case, &case.fluid[k], r);
+    let s = 2.0 * r;
+    let first = solver.particles.len();
+    solver.add_fluid(&b.x, b.v, s * s * s, b.density, b.material);
+    let heat = crate::material::heat_material(&case.materials[b.material as usize]);
+    let p = &mut solver.particles;
+    let mut added = 0.0;
+    for i in first..p.len() {
+        p.temperature[i] = b.temperature;
+        if let Some(h) = &heat {
+            p.enthalpy[i] = h.enthalpy.eval(b.temperature);
+            added += p.mass[i] * p.enthalpy[i];
+        }
+    }
+    Ok(added)
 }
 
 /// The case run to its end time (no outputs) at `factor` times the level's particle radius.

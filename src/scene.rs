@@ -42,39 +42,66 @@ pub struct Particles {
     pub walls: WallParticles,
 }
 
-/// Samples every fluid body and wall of `case` at `level`.
+/// The particles of one fluid body at lattice spacing 2r.
+pub struct BodySample {
+    /// Positions [m].
+    pub x: Vec<Vec3>,
+    /// Initial velocity [m/s].
+    pub v: Vec3,
+    /// Material index.
+    pub material: u16,
+    /// Rest density [kg/m^3].
+    pub density: f64,
+    /// Initial temperature [K].
+    pub temperature: f64,
+}
+
+/// Samples fluid body `body` of `case` at particle radius `r`.
+pub fn sample_body(case: &Case, body: &FluidBody, r: f64) -> BodySample {
+    let s = 2.0 * r;
+    let m = case
+        .materials
+        .iter()
+        .position(|m| m.name == body.material())
+        .unwrap_or(0);
+    let (x, v) = match body {
+        FluidBody::Block {
+            min, max, velocity, ..
+        } => (sampling::block(v3(*min), v3(*max), s), v3(*velocity)),
+        FluidBody::Sphere {
+            center,
+            diameter,
+            stretch,
+            velocity,
+            surface_inset,
+            ..
+        } => {
+            // The inset shrinks every semi-axis by inset x r (exact for a sphere).
+            let semi = v3(*stretch) * (0.5 * diameter) - Vec3::repeat(surface_inset * r);
+            (sampling::ellipsoid(v3(*center), semi, s), v3(*velocity))
+        }
+    };
+    BodySample {
+        x,
+        v,
+        material: m as u16,
+        density: case.materials[m].density,
+        temperature: body.temperature(),
+    }
+}
+
+/// Samples every fluid body present at t = 0 (`release_time` 0) and every wall of `case`
+/// at `level`.
 pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseError> {
     let r = case.particle_radius(level)?;
     let s = 2.0 * r;
     let vol = s * s * s;
     let mut fluid = ParticleSet::default();
-    for body in &case.fluid {
-        let m = case
-            .materials
-            .iter()
-            .position(|m| m.name == body.material())
-            .unwrap_or(0);
-        let rho = case.materials[m].density;
-        let (xs, v) = match body {
-            FluidBody::Block {
-                min, max, velocity, ..
-            } => (sampling::block(v3(*min), v3(*max), s), v3(*velocity)),
-            FluidBody::Sphere {
-                center,
-                diameter,
-                stretch,
-                velocity,
-                surface_inset,
-                ..
-            } => {
-                // The inset shrinks every semi-axis by inset x r (exact for a sphere).
-                let semi = v3(*stretch) * (0.5 * diameter) - Vec3::repeat(surface_inset * r);
-                (sampling::ellipsoid(v3(*center), semi, s), v3(*velocity))
-            }
-        };
-        for x in xs {
-            fluid.push_fluid(x, v, vol, rho, m as u16);
-            *fluid.temperature.last_mut().expect("just pushed") = body.temperature();
+    for body in case.fluid.iter().filter(|b| b.release_time() == 0.0) {
+        let b = sample_body(case, body, r);
+        for x in b.x {
+            fluid.push_fluid(x, b.v, vol, b.density, b.material);
+            *fluid.temperature.last_mut().expect("just pushed") = b.temperature;
         }
     }
     let akinci = case.solver.boundary_volume == BoundaryVolume::Akinci2012;
@@ -345,7 +372,14 @@ pub struct CheckReport {
 pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::CaseError> {
     let r = case.particle_radius(level)?;
     let parts = sample(case, level)?;
-    let nf = parts.fluid.len();
+    // Bodies released later count too.
+    let later: usize = case
+        .fluid
+        .iter()
+        .filter(|b| b.release_time() > 0.0)
+        .map(|b| sample_body(case, b, r).x.len())
+        .sum();
+    let nf = parts.fluid.len() + later;
     let first_substrate = case.walls.len() as u16;
     let ns = parts
         .walls

@@ -894,3 +894,49 @@ fn surface_inset_parses_and_is_bounded() {
         "fluid[0]",
     );
 }
+
+/// Issue 5: `[[streams]]` expand into seeded fluid spheres with release times; the same
+/// seed gives the same positions, another seed others; bad values name the field.
+#[test]
+fn streams_expand_reproducibly_and_validate() {
+    let stream = |seed: u64, extra: &str| {
+        format!(
+            "{MINIMAL}\n[[streams]]\nmaterial = \"water\"\ncount = 3\ninterval = 0.1\nseed = {seed}\n\
+             diameter = 0.1\ncenter_z = 0.7\nregion_min = [0.2, 0.2]\nregion_max = [0.8, 0.8]\n{extra}"
+        )
+    };
+    let a = parse(&stream(1, "")).unwrap();
+    assert_eq!(a.fluid.len(), 4);
+    let times: Vec<f64> = a.fluid.iter().map(|b| b.release_time()).collect();
+    assert_eq!(times, vec![0.0, 0.0, 0.1, 0.2]);
+    let centers = |c: &splat::case::Case| -> Vec<[f64; 3]> {
+        c.fluid
+            .iter()
+            .filter_map(|b| match b {
+                FluidBody::Sphere { center, .. } => Some(*center),
+                _ => None,
+            })
+            .collect()
+    };
+    assert_eq!(centers(&a), centers(&parse(&stream(1, "")).unwrap()));
+    assert_ne!(centers(&a), centers(&parse(&stream(2, "")).unwrap()));
+    for c in centers(&a) {
+        assert!((0.2..0.8).contains(&c[0]) && (0.2..0.8).contains(&c[1]) && c[2] == 0.7);
+    }
+    assert_fails(
+        &stream(1, "").replace("count = 3", "count = 0"),
+        "streams[0].count",
+    );
+    assert_fails(
+        &stream(1, "").replace("\ninterval = 0.1", "\ninterval = -1.0"),
+        "streams[0].interval",
+    );
+    assert_fails(
+        &stream(1, "").replace("region_max = [0.8, 0.8]", "region_max = [0.1, 0.8]"),
+        "streams[0].region_max",
+    );
+    assert_fails(
+        &stream(1, "").replace("\ninterval = 0.1", "\ninterval = 1.0"),
+        "fluid[3].release_time",
+    );
+}

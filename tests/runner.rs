@@ -669,3 +669,41 @@ fn paper_level_counts_match_the_seed() {
         assert!(near(v["fluid_particles"].as_f64().unwrap(), 91136.0), "{v}");
     }
 }
+
+/// Issue 5: a droplet stream releases seeded droplets one after another during the run;
+/// each joins with its temperature and enthalpy, and the energy account includes what
+/// they bring (the build-up's machinery, on two droplets of the flat-wall case).
+#[test]
+fn stream_releases_droplets_during_the_run() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string("cases/paper/flat_wall.toml").unwrap();
+    let (head, rest) = text.split_once("[[fluid]]").unwrap();
+    let walls = &rest[rest.find("[[walls]]").unwrap()..];
+    let stream = "[[streams]]\nmaterial = \"alumina\"\ncount = 2\ninterval = 1e-6\nseed = 7\n\
+                  diameter = 4.5e-5\ncenter_z = 2.5e-5\nregion_min = [-2e-5, -2e-5]\n\
+                  region_max = [2e-5, 2e-5]\nvelocity = [0.0, 0.0, -200.0]\ntemperature = 2500.0\n\n";
+    let case_text = format!("{head}{stream}{walls}")
+        .replace("end_time = 4e-6", "end_time = 2e-6")
+        .replace("../../reference", &format!("{root}/reference"));
+    let dir = scratch("stream");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("stream.toml");
+    std::fs::write(&case, case_text).unwrap();
+    let (out, m) = run_smoke(case.to_str().unwrap(), "stream_out");
+    let single = run_smoke("cases/paper/flat_wall.toml", "stream_single").1;
+    let one = single["fluid_particles"].as_f64().unwrap();
+    assert!(m["fluid_particles"].as_f64().unwrap() > 1.9 * one, "{m:?}");
+    assert!(m["enthalpy_balance_error"].as_f64().unwrap() < 1e-10);
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|c| *c == "total_enthalpy").unwrap();
+    let h: Vec<f64> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        h.last().unwrap() > &(1.5 * h[0]),
+        "the second droplet's enthalpy joined"
+    );
+}

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 pub use schema::{
     Analysis, Bottom, BoundaryVolume, Case, Domain, FluidBody, KernelChoice, Level, LevelSpec,
-    Levels, Material, ParseLevelError, Physics, SolverSpec, Substrate, Vec3, Wall,
+    Levels, Material, ParseLevelError, Physics, SolverSpec, Stream, Substrate, Vec3, Wall,
 };
 
 /// Why a case file could not be loaded.
@@ -93,6 +93,8 @@ pub fn parse_case(text: &str, file: &Path) -> Result<Case, CaseError> {
         message: e.to_string().trim_end().to_string(),
     })?;
     case.source = file.to_path_buf();
+    let streamed: Vec<FluidBody> = case.streams.iter().flat_map(|s| s.bodies()).collect();
+    case.fluid.extend(streamed);
     crate::material::resolve(&mut case).map_err(|(field, message)| CaseError::Invalid {
         file: file.to_path_buf(),
         field,

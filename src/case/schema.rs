@@ -46,6 +46,10 @@ pub struct Case {
     /// Boundary walls. Optional, any number.
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// Droplet streams: seeded series of spheres released one after another, expanded into
+    /// `fluid` bodies when the case is loaded. Optional, any number.
+    #[serde(default, skip_serializing)]
+    pub streams: Vec<Stream>,
     /// Discretized substrates: static particles that conduct heat. Optional, any number.
     #[serde(default)]
     pub substrates: Vec<Substrate>,
@@ -383,6 +387,8 @@ pub enum FluidBody {
         velocity: Vec3,
         /// Initial temperature in K. Default 300; finite, > 0.
         temperature: f64,
+        /// Time at which the body appears in s. Default 0; in [0, `end_time`).
+        release_time: f64,
     },
     /// Sphere of fluid.
     Sphere {
@@ -402,10 +408,21 @@ pub enum FluidBody {
         velocity: Vec3,
         /// Initial temperature in K. Default 300; finite, > 0.
         temperature: f64,
+        /// Time at which the body appears in s. Default 0; in [0, `end_time`).
+        release_time: f64,
     },
 }
 
 impl FluidBody {
+    /// Time at which the body appears [s].
+    pub fn release_time(&self) -> f64 {
+        match self {
+            FluidBody::Block { release_time, .. } | FluidBody::Sphere { release_time, .. } => {
+                *release_time
+            }
+        }
+    }
+
     /// Initial temperature of the body [K].
     pub fn temperature(&self) -> f64 {
         match self {
@@ -501,6 +518,75 @@ impl Wall {
             Wall::Box { layers, .. } | Wall::Plane { layers, .. } => *layers,
             Wall::HeightField { layers, .. } => *layers,
         }
+    }
+}
+
+/// A droplet stream (`[[streams]]`): `count` spheres released `interval` apart at seeded
+/// uniform random (x, y) in a rectangle, all at the same height. The loader expands it into
+/// `[[fluid]]` spheres (splitmix64 from `seed`), so a case reproduces exactly.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stream {
+    /// Name of a `[[materials]]` entry. Required.
+    pub material: String,
+    /// Number of droplets. Required; 1..=10000.
+    pub count: u32,
+    /// Time between releases in s. Required; > 0.
+    pub interval: f64,
+    /// Release time of the first droplet in s. Default 0.
+    #[serde(default)]
+    pub first_release: f64,
+    /// Seed of the position generator. Required.
+    pub seed: u64,
+    /// Droplet diameter in m. Required.
+    pub diameter: f64,
+    /// Height of the droplet centres in m. Required.
+    pub center_z: f64,
+    /// Lower (x, y) corner of the region of droplet centres in m. Required.
+    pub region_min: [f64; 2],
+    /// Upper (x, y) corner in m. Required; > `region_min`.
+    pub region_max: [f64; 2],
+    /// Initial velocity in m/s. Default zero.
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Initial temperature in K. Default 300.
+    #[serde(default = "default_temperature")]
+    pub temperature: f64,
+    /// As `fluid[].surface_inset`. Default 0.
+    #[serde(default)]
+    pub surface_inset: f64,
+}
+
+impl Stream {
+    /// The stream's spheres.
+    pub fn bodies(&self) -> Vec<FluidBody> {
+        let mut state = self.seed;
+        let mut next = || {
+            // splitmix64 (Steele, Lea & Flood 2014): a uniform double in [0, 1).
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            (z >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..self.count)
+            .map(|k| {
+                let (u, v) = (next(), next());
+                let x = self.region_min[0] + u * (self.region_max[0] - self.region_min[0]);
+                let y = self.region_min[1] + v * (self.region_max[1] - self.region_min[1]);
+                FluidBody::Sphere {
+                    material: self.material.clone(),
+                    center: [x, y, self.center_z],
+                    diameter: self.diameter,
+                    stretch: [1.0; 3],
+                    surface_inset: self.surface_inset,
+                    velocity: self.velocity,
+                    temperature: self.temperature,
+                    release_time: self.first_release + k as f64 * self.interval,
+                }
+            })
+            .collect()
     }
 }
 

@@ -93,6 +93,7 @@ struct FluidRaw {
     surface_inset: Option<f64>,
     velocity: Option<Vec3>,
     temperature: Option<f64>,
+    release_time: Option<f64>,
 }
 
 impl TryFrom<FluidRaw> for FluidBody {
@@ -109,13 +110,22 @@ impl TryFrom<FluidRaw> for FluidBody {
         ];
         let velocity = r.velocity.unwrap_or_default();
         let temperature = r.temperature.unwrap_or(DEFAULT_TEMPERATURE);
+        let release_time = r.release_time.unwrap_or(0.0);
         Ok(match r.shape {
             FluidShape::Block => {
                 let t = "shape = \"block\"";
                 only(
                     t,
                     &present,
-                    &["shape", "material", "min", "max", "velocity", "temperature"],
+                    &[
+                        "shape",
+                        "material",
+                        "min",
+                        "max",
+                        "velocity",
+                        "temperature",
+                        "release_time",
+                    ],
                 )?;
                 FluidBody::Block {
                     material: need(t, "material", r.material)?,
@@ -123,6 +133,7 @@ impl TryFrom<FluidRaw> for FluidBody {
                     max: need(t, "max", r.max)?,
                     velocity,
                     temperature,
+                    release_time,
                 }
             }
             FluidShape::Sphere => {
@@ -145,6 +156,7 @@ impl TryFrom<FluidRaw> for FluidBody {
                     surface_inset: r.surface_inset.unwrap_or(0.0),
                     velocity,
                     temperature,
+                    release_time,
                 }
             }
         })

@@ -130,6 +130,7 @@ pub(super) fn validate(case: &mut Case) -> V {
     }
     corners("domain", &case.domain.min, &case.domain.max)?;
     materials(case)?;
+    streams(case)?;
     fluid(case)?;
     for (i, wall) in case.walls.iter_mut().enumerate() {
         self::wall(&format!("walls[{i}]"), wall)?;
@@ -312,6 +313,16 @@ fn fluid(case: &Case) -> V {
                 ),
             )?;
         }
+        let rt = body.release_time();
+        if !(rt.is_finite() && rt >= 0.0 && rt < case.end_time) {
+            bad(
+                format!("{p}.release_time"),
+                format!(
+                    "expected a time in [0, end_time = {}) s, got {rt}",
+                    case.end_time
+                ),
+            )?;
+        }
         let t = body.temperature();
         if !(t.is_finite() && t > 0.0) {
             bad(
@@ -443,6 +454,27 @@ fn wall(p: &str, wall: &mut Wall) -> V {
             Ok(())
         }
     }
+}
+
+fn streams(case: &Case) -> V {
+    for (i, st) in case.streams.iter().enumerate() {
+        let p = format!("streams[{i}]");
+        if !(1..=10_000).contains(&st.count) {
+            bad(
+                format!("{p}.count"),
+                format!("expected 1..=10000 droplets, got {}", st.count),
+            )?;
+        }
+        positive(&format!("{p}.interval"), st.interval)?;
+        positive(&format!("{p}.diameter"), st.diameter)?;
+        if !(0..2).all(|a| st.region_min[a] < st.region_max[a]) {
+            bad(
+                format!("{p}.region_max"),
+                format!("expected > region_min per axis, got {:?}", st.region_max),
+            )?;
+        }
+    }
+    Ok(())
 }
 
 fn substrates(case: &Case) -> V {

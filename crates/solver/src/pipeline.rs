@@ -162,6 +162,8 @@ pub struct Solver {
     time: f64,
     steps: u64,
     last_dt: Option<f64>,
+    /// Particles were added since the last search (the old grid's order is stale).
+    grown: bool,
     /// Accumulated wall time per phase.
     pub times: PhaseTimes,
 }
@@ -195,11 +197,35 @@ impl Solver {
             time: 0.0,
             steps: 0,
             last_dt: None,
+            grown: false,
             times: PhaseTimes::default(),
         };
         s.reorder();
         s.refresh();
         Ok(s)
+    }
+
+    /// Adds fluid particles between steps (a droplet released later): they join the next
+    /// step's search and reordering. Their temperature and enthalpy are the caller's to set
+    /// (the last `count` particles).
+    pub fn add_fluid(
+        &mut self,
+        x: &[Vec3],
+        v: Vec3,
+        rest_volume: f64,
+        rest_density: f64,
+        material: u16,
+    ) {
+        for &xi in x {
+            self.particles
+                .push_fluid(xi, v, rest_volume, rest_density, material);
+        }
+        self.grown = true;
+        // The next step searches afresh (the first step of a solver does not).
+        if self.steps == 0 {
+            self.reorder();
+            self.refresh();
+        }
     }
 
     /// Adds a model stage; stages of one slot run in the order they were added.
@@ -250,7 +276,8 @@ impl Solver {
     /// Reorders particles along the Z-order curve of their cells, using the order of the
     /// last neighbour search (a step old, so nearly sorted, and no second grid is needed).
     fn reorder(&mut self) {
-        if self.neighbours.grid().cells() == 0 {
+        if self.neighbours.grid().cells() == 0 || self.grown {
+            self.grown = false;
             let mut grid = crate::neighbour::CellGrid::default();
             grid.build(&self.spec, &self.particles.x);
             self.perm.clear();
