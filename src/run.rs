@@ -353,6 +353,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         run_stats.mean_divergence(),
     );
     metrics.insert("unconverged_steps".into(), run_stats.unconverged as f64);
+    metrics.insert("escaped_particles".into(), solver.escaped as f64);
     metrics.insert("dt_clamped_steps".into(), run_stats.clamped as f64);
     if solidification {
         metrics.insert("solid_fraction".into(), analysis::solid_fraction(&solver));

@@ -293,7 +293,7 @@ pub fn spread_factor(solver: &Solver, surface: f64, diameter: f64) -> f64 {
     let p = &solver.particles;
     let s = 2.0 * solver.params().particle_radius;
     let mut cells: Vec<(i64, i64)> = (0..p.len())
-        .filter(|&i| p.x[i].z - surface < 2.0 * s)
+        .filter(|&i| p.phase[i] != Phase::Escaped && p.x[i].z - surface < 2.0 * s)
         .map(|i| ((p.x[i].x / s).floor() as i64, (p.x[i].y / s).floor() as i64))
         .collect();
     cells.sort_unstable();
@@ -318,7 +318,10 @@ pub fn solid_fraction(solver: &Solver) -> f64 {
 /// splashed strays; issue 6 takes the deposited cluster instead).
 pub fn splat_height(solver: &Solver, surface: f64) -> f64 {
     let p = &solver.particles;
-    let mut z: Vec<f64> = p.x.iter().map(|x| x.z - surface).collect();
+    let mut z: Vec<f64> = (0..p.len())
+        .filter(|&i| p.phase[i] != Phase::Escaped)
+        .map(|i| p.x[i].z - surface)
+        .collect();
     if z.is_empty() {
         return 0.0;
     }

@@ -164,6 +164,8 @@ pub struct Solver {
     last_dt: Option<f64>,
     /// Particles were added since the last search (the old grid's order is stale).
     grown: bool,
+    /// Fluid particles that have left the domain so far.
+    pub escaped: usize,
     /// Accumulated wall time per phase.
     pub times: PhaseTimes,
 }
@@ -198,6 +200,7 @@ impl Solver {
             steps: 0,
             last_dt: None,
             grown: false,
+            escaped: 0,
             times: PhaseTimes::default(),
         };
         s.reorder();
@@ -462,6 +465,15 @@ impl Solver {
                     domain.wrap(x);
                 }
             });
+            // Fluid that left the domain stops there and leaves the simulation: splash
+            // flying off at several hundred m/s would otherwise set every later time step.
+            for i in 0..p.len() {
+                if p.phase[i] == Phase::Fluid && !self.domain.contains(&p.x[i]) {
+                    p.phase[i] = Phase::Escaped;
+                    p.v[i] = Vec3::zeros();
+                    self.escaped += 1;
+                }
+            }
         }
         self.times.other += t.elapsed().as_secs_f64();
         self.run_stages(Slot::PostStep, dt, &mut info)?;

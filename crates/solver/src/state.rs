@@ -18,6 +18,9 @@ pub enum Phase {
     Fluid = 0,
     /// Frozen in place; acts as boundary for the fluid (set by later solidification models).
     Rigid = 1,
+    /// Left the domain: stopped where it left and out of every model from then on (its mass
+    /// and enthalpy stay in the totals).
+    Escaped = 2,
 }
 
 /// Dynamic particles, one `Vec` per field; all fields have the same length.
