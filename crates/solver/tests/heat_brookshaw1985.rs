@@ -20,18 +20,7 @@ fn run(solver: &Solver, stage: &mut Brookshaw1985, dt: f64, steps: usize) -> Vec
     let mut accel = vec![Vec3::zeros(); p.len()];
     let mut out = vec![p.clone()];
     for _ in 0..steps {
-        let mut ctx = StageContext {
-            particles: &mut p,
-            accel: &mut accel,
-            boundary: &solver.boundary,
-            substrate: None,
-            neighbours: solver.neighbours(),
-            kernel: solver.kernel(),
-            domain: solver.domain(),
-            dt,
-            time: 0.0,
-        };
-        stage.apply(&mut ctx).unwrap();
+        common::apply_on(solver, stage, &mut p, &mut accel, dt);
         out.push(p.clone());
     }
     out

@@ -50,18 +50,18 @@ pub fn periodic_solver(r: f64, l: f64, p: ParticleSet) -> Solver {
     .unwrap()
 }
 
-/// Runs `stage` once on a copy of the solver's state (time step `dt`); returns the
-/// accelerations it added and the particles it left.
-pub fn apply_stage(
+/// Runs `stage` once on `particles` (the solver's neighbour lists, walls and domain) with
+/// time step `dt`, adding to `accel`.
+pub fn apply_on(
     solver: &Solver,
     stage: &mut dyn splat_solver::stage::Stage,
+    particles: &mut ParticleSet,
+    accel: &mut [Vec3],
     dt: f64,
-) -> (Vec<Vec3>, ParticleSet) {
-    let mut particles = solver.particles.clone();
-    let mut accel = vec![Vec3::zeros(); particles.len()];
+) {
     let mut ctx = splat_solver::stage::StageContext {
-        particles: &mut particles,
-        accel: &mut accel,
+        particles,
+        accel,
         boundary: &solver.boundary,
         substrate: None,
         neighbours: solver.neighbours(),
@@ -71,5 +71,17 @@ pub fn apply_stage(
         time: 0.0,
     };
     stage.apply(&mut ctx).unwrap();
+}
+
+/// Runs `stage` once on a copy of the solver's state (time step `dt`); returns the
+/// accelerations it added and the particles it left.
+pub fn apply_stage(
+    solver: &Solver,
+    stage: &mut dyn splat_solver::stage::Stage,
+    dt: f64,
+) -> (Vec<Vec3>, ParticleSet) {
+    let mut particles = solver.particles.clone();
+    let mut accel = vec![Vec3::zeros(); particles.len()];
+    apply_on(solver, stage, &mut particles, &mut accel, dt);
     (accel, particles)
 }
