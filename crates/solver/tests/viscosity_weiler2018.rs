@@ -8,7 +8,7 @@ use splat_solver::linsolve::CgParams;
 use splat_solver::model::viscosity::weiler2018::Weiler2018;
 use splat_solver::pipeline::{Solver, WallParticles};
 use splat_solver::sampling;
-use splat_solver::state::ParticleSet;
+use splat_solver::state::{ParticleSet, Phase};
 
 fn shear_wave_rate(r: f64) -> (f64, f64) {
     let s = 2.0 * r;
@@ -244,4 +244,49 @@ fn no_slip_wall_brakes_a_sliding_layer_free_slip_does_not() {
     );
     // Measured 0.978 of the start (a layer of three particles, dt 2 ms).
     assert!(stuck < 0.99 * m0, "no slip {stuck} vs {m0}");
+}
+
+/// Rigidified particles are frozen material: a fluid layer sliding over a layer of rigid
+/// particles is braked by viscosity (no slip at rest), while the same layer over fluid
+/// moving with it keeps its momentum.
+#[test]
+fn rigid_particles_brake_fluid_sliding_over_them() {
+    let r = 0.005;
+    let s = 2.0 * r;
+    let l = 0.12;
+    let run = |rigid_base: bool| -> f64 {
+        let mut p = ParticleSet::default();
+        for x in sampling::block(Vec3::zeros(), Vec3::new(l, l, 6.0 * s), s) {
+            p.push_fluid(x, Vec3::new(0.1, 0.0, 0.0), s * s * s, 1000.0, 0);
+        }
+        for i in 0..p.len() {
+            if rigid_base && p.x[i].z < 3.0 * s {
+                p.phase[i] = Phase::Rigid;
+                p.v[i] = Vec3::zeros();
+            }
+        }
+        let solver = common::periodic_solver(r, l, p);
+        let mut visc = Weiler2018::new(
+            vec![1.0],
+            CgParams {
+                tolerance: 1e-8,
+                max_iterations: 200,
+            },
+        );
+        let (_, out) = common::apply_stage(&solver, &mut visc, 2e-3);
+        let top = (0..out.len()).filter(|&i| out.phase[i] == Phase::Fluid);
+        top.map(|i| out.v[i].x).sum::<f64>()
+            / (out.len() as f64 / if rigid_base { 2.0 } else { 1.0 })
+    };
+    let sliding = run(true);
+    let carried = run(false);
+    assert!(
+        (carried / 0.1 - 1.0).abs() < 1e-9,
+        "uniform flow keeps its speed: {carried}"
+    );
+    // Measured 0.09954 after one 2 ms step (exactly 0.1 without the coupling).
+    assert!(
+        sliding < 0.998 * 0.1,
+        "a rigid base brakes the layer: {sliding}"
+    );
 }
