@@ -100,9 +100,20 @@ impl Stage for Weiler2018 {
         let moving = |j: usize| p.phase[j] == Phase::Fluid;
         // Rigidified particles are frozen material: a no-slip partner at rest, like a
         // no-slip wall particle (the fluid's viscosity, their rest volume).
-        let frozen = |j: usize| p.phase[j] == Phase::Rigid;
-        let coeff_frozen = |i: usize, j: usize, gf: f64, r2: f64| -> f64 {
-            D * mu[i] * vol[i] * p.rest_volume[j] * gf / (r2 + eps)
+        let any_frozen = p.phase.contains(&Phase::Rigid);
+        // sum_j c_ij x_ij x_ij^T over rigid partners j (only when some particle is rigid).
+        let frozen_block = |i: usize| -> Matrix3<f64> {
+            let (js, gs) = nb.fluid.of(i);
+            let mut b = Matrix3::zeros();
+            for (&j, &gf) in js.iter().zip(gs) {
+                let j = j as usize;
+                if p.phase[j] == Phase::Rigid {
+                    let d = dom.delta(&p.x[i], &p.x[j]);
+                    let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf / (d.norm_squared() + eps);
+                    b += d * d.transpose() * c;
+                }
+            }
+            b
         };
         let (bx, bvol) = (ctx.boundary.x(), &ctx.boundary.volume);
         let no_slip = &self.no_slip_walls;
@@ -141,13 +152,15 @@ impl Stage for Weiler2018 {
                 let mut kx = Vec3::zeros();
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
+                    if !moving(j) {
+                        continue;
+                    }
                     let d = dom.delta(&p.x[i], &p.x[j]);
                     let r2 = d.norm_squared();
-                    if moving(j) {
-                        kx += d * (coeff(i, j, gf, r2) * d.dot(&(x[i] - x[j])));
-                    } else if frozen(j) {
-                        kx += d * (coeff_frozen(i, j, gf, r2) * d.dot(&x[i]));
-                    }
+                    kx += d * (coeff(i, j, gf, r2) * d.dot(&(x[i] - x[j])));
+                }
+                if any_frozen {
+                    kx += frozen_block(i) * x[i];
                 }
                 if walls {
                     kx += wall_block(i) * x[i];
@@ -162,12 +175,13 @@ impl Stage for Weiler2018 {
                 let (js, gs) = nb.fluid.of(i);
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    let d = dom.delta(&p.x[i], &p.x[j]);
                     if moving(j) {
+                        let d = dom.delta(&p.x[i], &p.x[j]);
                         m -= d * d.transpose() * (coeff(i, j, gf, d.norm_squared()) * dt);
-                    } else if frozen(j) {
-                        m -= d * d.transpose() * (coeff_frozen(i, j, gf, d.norm_squared()) * dt);
                     }
+                }
+                if any_frozen {
+                    m -= frozen_block(i) * dt;
                 }
                 m -= wall_block(i) * dt;
             }
