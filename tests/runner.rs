@@ -197,20 +197,7 @@ fn run_is_bitwise_identical_with_one_and_two_threads() {
 fn dam_break_front_advances_below_ritter_bound() {
     let dir = scratch("dam");
     let case = shortened("dam_break", 0.25, &dir);
-    let out = dir.join("out");
-    let o = splat()
-        .args([
-            "run",
-            case.to_str().unwrap(),
-            "--level",
-            "smoke",
-            "--no-frames",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (out, _) = run_smoke(case.to_str().unwrap(), "dam_out");
     let front = series(&out, "front_x");
     let (x0, h, g): (f64, f64, f64) = (0.2, 0.4, 9.81);
     assert!((front[0].1 - x0).abs() < 1e-9);
