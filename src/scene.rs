@@ -3,11 +3,12 @@
 use crate::case::{Bottom, BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
 use crate::material::heat_material;
 use splat_solver::Vec3;
+use splat_solver::boundary::{BoundarySet, WallPoint};
 use splat_solver::domain::Domain;
 use splat_solver::kernel::KernelKind;
 use splat_solver::linsolve::CgParams;
 use splat_solver::model::boundary::adami2012::Adami2012;
-use splat_solver::model::heat::brookshaw1985::{Brookshaw1985, WallPoint};
+use splat_solver::model::heat::brookshaw1985::Brookshaw1985;
 use splat_solver::model::pressure::dfsph_bender2015::DfsphParams;
 use splat_solver::model::solidification::darcy_bobzin2023::{Darcy, MushyZone};
 use splat_solver::model::surface_tension::akinci2013::Akinci2013;
@@ -191,9 +192,13 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
             max_iterations: case.solver.viscosity_max_iterations,
         };
         let mut visc = Weiler2018::new(mu, cg);
+        visc.quartic_correction = case.solver.viscosity_correction;
         visc.no_slip_walls = case.walls.iter().map(|w| w.no_slip()).collect();
         visc.no_slip_walls
             .extend(case.substrates.iter().map(|s| s.no_slip));
+        if case.walls.iter().any(|w| w.no_slip()) {
+            visc.wall_geometry = wall_geometry(case, &solver.boundary);
+        }
         solver.add_stage(Box::new(visc));
     }
     let sigma: Vec<f64> = case.materials.iter().map(|m| m.surface_tension).collect();
@@ -234,16 +239,7 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
             solver.add_stage(Box::new(Darcy { zones }));
         }
         if case.walls.iter().any(|w| w.temperature().is_some()) {
-            let b = &solver.boundary;
-            heat.wall_geometry = (0..b.len())
-                .map(|k| match case.walls.get(b.wall[k] as usize) {
-                    Some(w) => wall_point(w, b.x()[k]),
-                    None => WallPoint {
-                        normal: Vec3::z(),
-                        depth: 0.0,
-                    },
-                })
-                .collect();
+            heat.wall_geometry = wall_geometry(case, &solver.boundary);
         }
         if !case.substrates.is_empty() {
             let mut sub = SubstrateHeat::build(
@@ -258,6 +254,20 @@ pub fn build(case: &Case, level: Level) -> Result<Solver, crate::RunError> {
         solver.add_stage(Box::new(heat));
     }
     Ok(solver)
+}
+
+/// Every boundary particle's place behind its wall's surface; substrate particles (no
+/// case wall) get depth 0, which makes their mirror factor 1.
+fn wall_geometry(case: &Case, b: &BoundarySet) -> Vec<WallPoint> {
+    (0..b.len())
+        .map(|k| match case.walls.get(b.wall[k] as usize) {
+            Some(w) => wall_point(w, b.x()[k]),
+            None => WallPoint {
+                normal: Vec3::z(),
+                depth: 0.0,
+            },
+        })
+        .collect()
 }
 
 /// Where wall particle `x` sits behind the surface of `wall`: the surface normal (into the

@@ -276,31 +276,19 @@ fn bench_with_all_models_reports_its_keys() {
     }
 }
 
-fn run_poiseuille_smoke(tag: &str) -> serde_json::Map<String, serde_json::Value> {
-    run_smoke("cases/verification/poiseuille.toml", tag).1
-}
-
-/// Issue 3: the Poiseuille error decreases with refinement (measured: 0.848 at r = 0.5 mm,
-/// 0.644 at r = 0.25 mm, order 0.40).
+/// Issue 3: the Poiseuille profile is within 3 % of the parabola at the finer resolution
+/// and the error decreases with refinement (measured: 0.0178 at r = 0.5 mm, 0.0076 at
+/// r = 0.25 mm, order 1.22, with the no-slip mirror and the quartic moment correction).
 #[test]
-fn poiseuille_error_decreases_with_refinement() {
-    let m = run_poiseuille_smoke("pois_order");
+fn poiseuille_profile_within_three_percent_and_converging() {
+    let m = run_smoke("cases/verification/poiseuille.toml", "pois").1;
     let (fine, coarse) = (
         m["poiseuille_error"].as_f64().unwrap(),
         m["poiseuille_error_coarse"].as_f64().unwrap(),
     );
-    assert!(fine > 0.0 && fine < coarse, "fine {fine}, coarse {coarse}");
-    assert!(m["poiseuille_order"].as_f64().unwrap() > 0.2);
-}
-
-/// Issue 3: below 3 % at the finer resolution. Known to fail (README, Known limitations):
-/// the Weiler 2018 Laplacian at support 2 spacings is 0.70 of the continuum one for shear,
-/// so the profile comes out 1.6 times too fast.
-#[test]
-#[ignore = "open: Poiseuille error 0.64 against 0.03 (README, Known limitations)"]
-fn poiseuille_profile_within_three_percent() {
-    let m = run_poiseuille_smoke("pois_err");
-    assert!(m["poiseuille_error"].as_f64().unwrap() < 0.03);
+    assert!(fine > 0.0 && fine < 0.03, "fine {fine}");
+    assert!(fine < coarse, "fine {fine}, coarse {coarse}");
+    assert!(m["poiseuille_order"].as_f64().unwrap() > 0.5);
 }
 
 fn run_smoke(

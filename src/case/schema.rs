@@ -266,6 +266,11 @@ pub struct SolverSpec {
     /// Iteration cap of the implicit viscosity CG. Default 100; >= 1.
     #[serde(default = "default_max_iterations")]
     pub viscosity_max_iterations: u32,
+    /// Whether each viscous pair is weighted so that the Laplacian is exact for quadratic
+    /// velocity fields on the particle's actual neighbourhood (splat's quartic moment
+    /// correction; the lattice's shear response is otherwise 0.70). Default false.
+    #[serde(default)]
+    pub viscosity_correction: bool,
 }
 
 impl Default for SolverSpec {
@@ -287,6 +292,7 @@ impl Default for SolverSpec {
             boundary_volume: BoundaryVolume::Lattice,
             viscosity_tolerance: default_viscosity_tolerance(),
             viscosity_max_iterations: default_max_iterations(),
+            viscosity_correction: false,
         }
     }
 }

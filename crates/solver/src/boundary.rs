@@ -6,6 +6,27 @@ use crate::kernel::Kernel;
 use crate::model::boundary::akinci2012;
 use crate::neighbour::{CellGrid, GridSpec};
 
+/// Where a wall particle sits relative to its wall's surface (for mirrored wall values).
+#[derive(Clone, Copy, Debug)]
+pub struct WallPoint {
+    /// Unit normal of the surface, pointing into the fluid.
+    pub normal: Vec3,
+    /// Depth behind the surface [m] (> 0).
+    pub depth: f64,
+}
+
+impl WallPoint {
+    /// Morris, Fox & Zhu 1997 (Eq. 30, uncapped) mirror factor for a fluid particle at
+    /// offset `d` = x_fluid - x_wall: (f_i - f_k) / (f_i - f_w) = 1 + d_k / d_i when the
+    /// field is extrapolated linearly through the wall value f_w, with d_k this depth and d_i
+    /// the fluid particle's height above the surface, at least `min_height`.
+    #[inline]
+    pub fn mirror_factor(&self, d: &Vec3, min_height: f64) -> f64 {
+        let di = (self.normal.dot(d) - self.depth).max(min_height);
+        1.0 + self.depth / di
+    }
+}
+
 /// Static wall particles: positions, volumes, and which wall each belongs to. Particles are
 /// stored in the Z-order of their grid cells, so the grid's sorted positions are the
 /// positions themselves and are kept once.

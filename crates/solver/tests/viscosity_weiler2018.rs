@@ -1,5 +1,6 @@
 //! Weiler 2018 implicit viscosity: a periodic shear wave decays at the analytic rate
-//! exp(-nu k^2 t), and a random velocity field keeps its linear and angular momentum.
+//! exp(-nu k^2 t) (the lattice's 0.698 of it as published, the full rate with the quartic
+//! moment correction), and a random velocity field keeps its linear and angular momentum.
 
 mod common;
 use splat_solver::Vec3;
@@ -10,7 +11,7 @@ use splat_solver::pipeline::{Solver, WallParticles};
 use splat_solver::sampling;
 use splat_solver::state::{ParticleSet, Phase};
 
-fn shear_wave_rate(r: f64) -> (f64, f64) {
+fn shear_wave_rate(r: f64, corrected: bool) -> (f64, f64) {
     let s = 2.0 * r;
     let l = 0.2;
     let k = 2.0 * std::f64::consts::PI / l;
@@ -26,13 +27,15 @@ fn shear_wave_rate(r: f64) -> (f64, f64) {
         );
     }
     let mut solver = common::periodic_solver(r, l, p);
-    solver.add_stage(Box::new(Weiler2018::new(
+    let mut visc = Weiler2018::new(
         vec![nu * rho],
         CgParams {
             tolerance: 1e-8,
             max_iterations: 200,
         },
-    )));
+    );
+    visc.quartic_correction = corrected;
+    solver.add_stage(Box::new(visc));
     let amplitude = |s: &Solver| {
         let p = &s.particles;
         2.0 * (0..p.len())
@@ -77,7 +80,7 @@ fn lattice_laplacian_ratio() -> f64 {
 fn shear_wave_decays_at_the_rate_of_the_discrete_laplacian() {
     let ratio = lattice_laplacian_ratio();
     assert!((ratio - 0.698).abs() < 0.01, "{ratio}");
-    let (rate, exact) = shear_wave_rate(0.005);
+    let (rate, exact) = shear_wave_rate(0.005, false);
     eprintln!(
         "decay rate {rate:.4} 1/s, nu k^2 = {exact:.4} 1/s, lattice prediction {:.4}",
         ratio * exact
@@ -90,7 +93,17 @@ fn shear_wave_decays_at_the_rate_of_the_discrete_laplacian() {
     );
 }
 
-fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64) {
+/// With the quartic moment correction the same wave decays at the continuum rate nu k^2.
+#[test]
+fn corrected_shear_wave_decays_at_the_continuum_rate() {
+    let (rate, exact) = shear_wave_rate(0.005, true);
+    eprintln!("corrected decay rate {rate:.4} 1/s, nu k^2 = {exact:.4} 1/s");
+    // Measured 0.986 of nu k^2: the ridge leaves 0.995 of the shear moment, and 20 spacings
+    // per wavelength cost about (k s)^2 / 12 = 0.8 %.
+    assert!((rate / exact - 1.0).abs() < 0.02, "rate {rate} vs {exact}");
+}
+
+fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64, corrected: bool) {
     let r = 0.005;
     let s = 2.0 * r;
     let mut p = ParticleSet::default();
@@ -123,6 +136,7 @@ fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64) {
             max_iterations: 500,
         },
     );
+    stage.quartic_correction = corrected;
     let before = moments(&solver.particles);
     let mut accel = vec![Vec3::zeros(); solver.particles.len()];
     let (boundary, nb, kernel, domain) = (
@@ -168,14 +182,16 @@ fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64) {
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(8))]
     /// Issue 3: a free blob with random velocities (and jittered positions) keeps its linear
-    /// and angular momentum under the viscosity solve to 1e-10 relative, for any viscosity.
+    /// and angular momentum under the viscosity solve to 1e-10 relative, for any viscosity,
+    /// with and without the quartic moment correction.
     #[test]
     fn random_field_keeps_linear_and_angular_momentum(
         seed in proptest::prelude::any::<u64>(),
         mu in 5.0f64..500.0,
         jitter in 0.0f64..0.3,
+        corrected in proptest::prelude::any::<bool>(),
     ) {
-        random_field_keeps_momentum(seed, mu, jitter);
+        random_field_keeps_momentum(seed, mu, jitter, corrected);
     }
 }
 

@@ -95,14 +95,7 @@ fn visit(
     }
 }
 
-/// Where a wall particle sits relative to its wall's surface.
-#[derive(Clone, Copy, Debug)]
-pub struct WallPoint {
-    /// Unit normal of the surface, pointing into the fluid.
-    pub normal: crate::Vec3,
-    /// Depth behind the surface [m] (> 0).
-    pub depth: f64,
-}
+pub use crate::boundary::WallPoint;
 
 /// Thermal properties of one material.
 #[derive(Clone, Debug)]
@@ -221,13 +214,9 @@ impl Stage for Brookshaw1985 {
         let half_spacing = 0.25 * ctx.kernel.support_radius();
         // (T_i - T_k) / (T_i - T_w) for fluid particle at x and wall particle k.
         let mirror = |x: &crate::Vec3, k: usize| -> f64 {
-            match geometry.get(k) {
-                Some(g) => {
-                    let d = (g.normal.dot(&domain.delta(x, &bx[k])) - g.depth).max(half_spacing);
-                    1.0 + g.depth / d
-                }
-                None => 1.0,
-            }
+            geometry.get(k).map_or(1.0, |g| {
+                g.mirror_factor(&domain.delta(x, &bx[k]), half_spacing)
+            })
         };
         let n = p.len();
         let nbnd = ctx.boundary.len();

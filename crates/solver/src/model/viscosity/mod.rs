@@ -1,3 +1,4 @@
 //! Viscosity models.
 
+pub mod quartic_correction;
 pub mod weiler2018;

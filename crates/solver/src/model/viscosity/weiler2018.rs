@@ -14,10 +14,18 @@
 //! angular momentum are conserved. Walls take no part (free slip) unless their wall is
 //! listed in `no_slip_walls`: then each such wall particle k at rest adds K_ik = d mu_w V_i V_k gradfactor_ik
 //! x_ik x_ik^T / (|x_ik|^2 + 0.01 h^2) acting on v_i - 0 (the boundary term of Sect. 4.2,
-//! no slip), which only adds to the diagonal blocks and keeps the system SPD.
+//! no slip), which only adds to the diagonal blocks and keeps the system SPD. With
+//! `wall_geometry` the wall particle carries the velocity mirrored linearly through the
+//! surface, v_k = -(d_k / d_i) v_i (Morris, Fox & Zhu 1997, Eq. 30, uncapped: d_k its depth
+//! behind the surface, d_i the fluid particle's height above it, at least half a spacing),
+//! so K_ik acts on (1 + d_k / d_i) v_i: still diagonal, and a shear profile that vanishes at
+//! the surface is continued through the wall instead of dragged by wall particles at rest
+//! (which let the first fluid layer slip at 3 times its speed in the Poiseuille case).
 
 use crate::Vec3;
+use crate::boundary::WallPoint;
 use crate::linsolve::{self, CgInfo, CgParams, CgScratch};
+use crate::model::viscosity::quartic_correction as quartic;
 use crate::par;
 use crate::stage::{Slot, Stage, StageContext, StageReport};
 use crate::state::Phase;
@@ -36,6 +44,13 @@ pub struct Weiler2018 {
     /// Per wall index: whether it couples viscously (no slip) with the fluid's own
     /// viscosity. Walls beyond the list are free-slip.
     pub no_slip_walls: Vec<bool>,
+    /// Per boundary particle: its place behind its wall's surface (the no-slip mirror);
+    /// empty, or shorter than the boundary, leaves the rest at rest (no mirror).
+    pub wall_geometry: Vec<WallPoint>,
+    /// Weight each pair so that the operator is exact for quadratic fields on the actual
+    /// neighbourhood (`quartic_correction`); off: Weiler's operator as published.
+    pub quartic_correction: bool,
+    lambda: Vec<[f64; 15]>,
     mu: Vec<f64>,
     vol: Vec<f64>,
     inv_diag: Vec<Matrix3<f64>>,
@@ -53,6 +68,9 @@ impl Weiler2018 {
             viscosity,
             cg,
             no_slip_walls: Vec::new(),
+            wall_geometry: Vec::new(),
+            quartic_correction: false,
+            lambda: Vec::new(),
             mu: Vec::new(),
             vol: Vec::new(),
             inv_diag: Vec::new(),
@@ -92,12 +110,61 @@ impl Stage for Weiler2018 {
         self.vol.resize(n, 0.0);
         par::for_each(&mut self.vol, |i, v| *v = p.mass[i] / p.density[i]);
         let vol = &self.vol;
-        // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
-        let coeff = |i: usize, j: usize, gf: f64, r2: f64| -> f64 {
-            D * 0.5 * (mu[i] + mu[j]) * vol[i] * vol[j] * gf / (r2 + eps)
-        };
         let nb = ctx.neighbours;
         let moving = |j: usize| p.phase[j] == Phase::Fluid;
+        let (bx, bvol) = (ctx.boundary.x(), &ctx.boundary.volume);
+        let no_slip = &self.no_slip_walls;
+        let walls = no_slip.iter().any(|&b| b);
+        let wall_id = &ctx.boundary.wall;
+        let sticks = |k: usize| no_slip.get(wall_id[k] as usize).copied().unwrap_or(false);
+        let corrected = self.quartic_correction;
+        if corrected {
+            self.lambda.resize(n, [0.0; 15]);
+            par::for_each(&mut self.lambda, |i, l| {
+                if !moving(i) {
+                    *l = [0.0; 15];
+                    return;
+                }
+                let g = |d: Vec3, v: f64, gf: f64| {
+                    let r2 = d.norm_squared();
+                    (d, v * gf / (r2 + eps) * r2 * r2)
+                };
+                let (js, gs) = nb.fluid.of(i);
+                let fluid = js.iter().zip(gs).filter_map(|(&j, &gf)| {
+                    let j = j as usize;
+                    let d = dom.delta(&p.x[i], &p.x[j]);
+                    match p.phase[j] {
+                        Phase::Fluid => Some(g(d, vol[j], gf)),
+                        Phase::Rigid => Some(g(d, p.rest_volume[j], gf)),
+                        _ => None,
+                    }
+                });
+                let (ks, kgs) = nb.boundary.of(i);
+                let wall = ks.iter().zip(kgs).filter_map(|(&k_, &gf)| {
+                    let k_ = k_ as usize;
+                    (walls && sticks(k_)).then(|| g(dom.delta(&p.x[i], &bx[k_]), bvol[k_], gf))
+                });
+                *l = quartic::fit(fluid.chain(wall));
+            });
+        }
+        let lam = &self.lambda;
+        // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
+        let coeff = |i: usize, j: usize, gf: f64, d: &Vec3| -> f64 {
+            let w = if corrected {
+                quartic::pair_weight(&lam[i], &lam[j], d)
+            } else {
+                1.0
+            };
+            D * 0.5 * (mu[i] + mu[j]) * vol[i] * vol[j] * gf * w / (d.norm_squared() + eps)
+        };
+        // Weight of a one-sided partner (wall or frozen) of i.
+        let side = |i: usize, d: &Vec3| {
+            if corrected {
+                quartic::side_weight(&lam[i], d)
+            } else {
+                1.0
+            }
+        };
         // Rigidified particles are frozen material: a no-slip partner at rest, like a
         // no-slip wall particle (the fluid's viscosity, their rest volume).
         let any_frozen = p.phase.contains(&Phase::Rigid);
@@ -109,16 +176,15 @@ impl Stage for Weiler2018 {
                 let j = j as usize;
                 if p.phase[j] == Phase::Rigid {
                     let d = dom.delta(&p.x[i], &p.x[j]);
-                    let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf / (d.norm_squared() + eps);
+                    let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf * side(i, &d)
+                        / (d.norm_squared() + eps);
                     b += d * d.transpose() * c;
                 }
             }
             b
         };
-        let (bx, bvol) = (ctx.boundary.x(), &ctx.boundary.volume);
-        let no_slip = &self.no_slip_walls;
-        let walls = no_slip.iter().any(|&b| b);
-        let wall_id = &ctx.boundary.wall;
+        let geometry = &self.wall_geometry;
+        let half_spacing = 0.25 * k.support_radius();
         // Wall block sum_k c_ik x_ik x_ik^T (walls at rest, no slip).
         let wall_block = |i: usize| -> Matrix3<f64> {
             let mut b = Matrix3::zeros();
@@ -126,16 +192,16 @@ impl Stage for Weiler2018 {
                 let vi = vol[i];
                 let (ks, gs) = nb.boundary.of(i);
                 for (&k_, &gf) in ks.iter().zip(gs) {
-                    if !no_slip
-                        .get(wall_id[k_ as usize] as usize)
-                        .copied()
-                        .unwrap_or(false)
-                    {
+                    if !sticks(k_ as usize) {
                         continue;
                     }
                     let d = dom.delta(&p.x[i], &bx[k_ as usize]);
                     let r2 = d.norm_squared();
-                    let c = D * mu[i] * vi * bvol[k_ as usize] * gf / (r2 + eps);
+                    let mirror = geometry
+                        .get(k_ as usize)
+                        .map_or(1.0, |g| g.mirror_factor(&d, half_spacing));
+                    let c =
+                        D * mu[i] * vi * bvol[k_ as usize] * gf * mirror * side(i, &d) / (r2 + eps);
                     b += d * d.transpose() * c;
                 }
             }
@@ -156,8 +222,7 @@ impl Stage for Weiler2018 {
                         continue;
                     }
                     let d = dom.delta(&p.x[i], &p.x[j]);
-                    let r2 = d.norm_squared();
-                    kx += d * (coeff(i, j, gf, r2) * d.dot(&(x[i] - x[j])));
+                    kx += d * (coeff(i, j, gf, &d) * d.dot(&(x[i] - x[j])));
                 }
                 if any_frozen {
                     kx += frozen_block(i) * x[i];
@@ -177,7 +242,7 @@ impl Stage for Weiler2018 {
                     let j = j as usize;
                     if moving(j) {
                         let d = dom.delta(&p.x[i], &p.x[j]);
-                        m -= d * d.transpose() * (coeff(i, j, gf, d.norm_squared()) * dt);
+                        m -= d * d.transpose() * (coeff(i, j, gf, &d) * dt);
                     }
                 }
                 if any_frozen {
