@@ -9,6 +9,7 @@ pub mod material;
 pub mod reproduce;
 pub mod run;
 pub mod scene;
+pub mod surface;
 
 use std::path::Path;
 

@@ -248,6 +248,18 @@ fn main() -> ExitCode {
                     println!("  fluid particles     {}", r.fluid_particles);
                     println!("  boundary particles  {}", r.boundary_particles);
                     println!("  substrate particles {}", r.substrate_particles);
+                    for sf in &r.surfaces {
+                        println!(
+                            "  surface {}: Ra {:.3e} m (asked {}), on the lattice {:.3e} m, z {:.3e} .. {:.3e} m, {} pockets",
+                            sf.owner,
+                            sf.ra,
+                            sf.ra_target.map_or("-".into(), |t| format!("{t:.3e} m")),
+                            sf.ra_sampled,
+                            sf.z_min,
+                            sf.z_max,
+                            sf.pockets
+                        );
+                    }
                     println!("  estimated steps     {}", r.estimated_steps);
                     println!(
                         "  estimated memory    {:.1} MiB",

@@ -271,7 +271,11 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     diameter,
                     surface_z,
                 }) => {
-                    let xi = analysis::spread_factor(&solver, surface_z, diameter);
+                    let xi = analysis::spread_factor(
+                        &solver,
+                        &analysis::Surface::of(case, surface_z),
+                        diameter,
+                    );
                     if xi > spread_max.0 {
                         spread_max = (xi, t);
                     }
@@ -421,7 +425,8 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         }) => {
             metrics.insert("spread_factor_max".into(), spread_max.0);
             metrics.insert("spread_factor_max_time".into(), spread_max.1);
-            let xi = analysis::spread_factor(&solver, surface_z, diameter);
+            let xi =
+                analysis::spread_factor(&solver, &analysis::Surface::of(case, surface_z), diameter);
             metrics.insert("spread_factor".into(), xi);
             metrics.insert("splat_diameter".into(), xi * diameter);
             metrics.insert(

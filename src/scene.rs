@@ -1,6 +1,6 @@
 //! Builds a solver from a case at a level: fluid lattices, wall samplings, parameters.
 
-use crate::case::{Bottom, BoundaryVolume, Case, FluidBody, KernelChoice, Level, Wall};
+use crate::case::{Bottom, BoundaryVolume, Case, FluidBody, KernelChoice, Level, Roughness, Wall};
 use crate::material::heat_material;
 use splat_solver::Vec3;
 use splat_solver::boundary::{BoundarySet, WallPoint};
@@ -16,6 +16,7 @@ use splat_solver::model::surface_tension::brackbill1992::Brackbill1992;
 use splat_solver::model::viscosity::weiler2018::Weiler2018;
 use splat_solver::model::xsph_monaghan1989::Xsph;
 use splat_solver::pipeline::{Solver, SolverParams, WallParticles};
+use splat_solver::rough_surface::RoughSurface;
 use splat_solver::sampling::{self, HeightField};
 use splat_solver::state::ParticleSet;
 use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
@@ -119,6 +120,15 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
                 size,
                 ..
             } => sampling::plane(v3(*point), v3(*normal), *size, s, layers),
+            Wall::Rough {
+                point, roughness, ..
+            } => {
+                let surf = rough(roughness, &format!("walls[{k}]"), case)?;
+                check_sampled_ra(case, roughness, surf, s, point[2], &format!("walls[{k}]"))?;
+                let x = surf.sample(s, point[2], layers as f64 * s, f64::NEG_INFINITY);
+                let volume = vec![vol; x.len()];
+                sampling::WallSample { x, volume }
+            }
             Wall::HeightField {
                 origin,
                 spacing,
@@ -133,14 +143,87 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
         };
         walls.push(k as u16, sample, akinci);
     }
+    // Fluid must start clear of rough solids (half a spacing at least).
+    for (owner, rg, _) in rough_surfaces(case) {
+        let Some(surf) = rg.surface.as_deref() else {
+            continue;
+        };
+        if let Some(x) = fluid.x.iter().find(|x| surf.phi(x) < 0.5 * s) {
+            return Err(crate::case::CaseError::Invalid {
+                file: case.source.clone(),
+                field: "fluid".into(),
+                message: format!(
+                    "fluid at ({:e}, {:e}, {:e}) m starts within half a spacing of the rough \
+                     surface of {owner} (highest point z = {:e} m): move it up",
+                    x.x,
+                    x.y,
+                    x.z,
+                    surf.height_range().1
+                ),
+            });
+        }
+    }
     // Substrates follow the walls: wall index walls.len() + j.
     for (j, sub) in case.substrates.iter().enumerate() {
-        let x = sampling::block(v3(sub.min), v3(sub.max), s);
+        let x = match &sub.roughness {
+            Some(r) => {
+                let field = format!("substrates[{j}]");
+                let surf = rough(r, &field, case)?;
+                check_sampled_ra(case, r, surf, s, sub.max[2], &field)?;
+                surf.sample(s, sub.max[2], f64::INFINITY, sub.min[2])
+            }
+            None => sampling::block(v3(sub.min), v3(sub.max), s),
+        };
         let volume = vec![vol; x.len()];
         let sample = sampling::WallSample { x, volume };
         walls.push((case.walls.len() + j) as u16, sample, false);
     }
     Ok(Particles { fluid, walls })
+}
+
+/// The surface built when the case was loaded.
+fn rough<'a>(
+    r: &'a Roughness,
+    owner: &str,
+    case: &Case,
+) -> Result<&'a RoughSurface, crate::case::CaseError> {
+    r.surface
+        .as_deref()
+        .ok_or_else(|| crate::case::CaseError::Invalid {
+            file: case.source.clone(),
+            field: format!("{owner}.roughness"),
+            message: "the surface was not built (the case was not loaded with load_case)".into(),
+        })
+}
+
+/// Largest relative difference between a generated surface's `ra` and the profile Ra its
+/// particle lattice resolves.
+pub const SAMPLED_RA_TOLERANCE: f64 = 0.05;
+
+/// A generated surface must come out of the sampling with its Ra within 5 %.
+fn check_sampled_ra(
+    case: &Case,
+    r: &Roughness,
+    surf: &RoughSurface,
+    s: f64,
+    mean_z: f64,
+    owner: &str,
+) -> Result<(), crate::case::CaseError> {
+    let Some(target) = r.ra else { return Ok(()) };
+    let got = surf.sampled_ra(s, mean_z);
+    if (got / target - 1.0).abs() > SAMPLED_RA_TOLERANCE {
+        return Err(crate::case::CaseError::Invalid {
+            file: case.source.clone(),
+            field: format!("{owner}.roughness.ra"),
+            message: format!(
+                "the particle lattice (spacing {s:e} m) resolves the generated surface with \
+                 Ra = {got:e} m, {:.1} % off the {target:e} m asked for (at most 5 %): use a \
+                 finer level or a longer correlation_length",
+                100.0 * (got / target - 1.0)
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Solver parameters of a case at a level.
@@ -295,6 +378,19 @@ fn wall_point(wall: &Wall, x: Vec3) -> WallPoint {
                 depth,
             }
         }
+        Wall::Rough { roughness, .. } => match roughness.surface.as_deref() {
+            Some(r) => {
+                let e = 0.25 * r.field.spacing[0].min(r.field.spacing[1]);
+                WallPoint {
+                    normal: r.normal(&x, e),
+                    depth: (-r.phi(&x)).max(0.0),
+                }
+            }
+            None => WallPoint {
+                normal: Vec3::z(),
+                depth: 0.0,
+            },
+        },
         Wall::HeightField {
             origin,
             spacing,
@@ -376,11 +472,47 @@ pub struct CheckReport {
     pub substrate_particles: usize,
     pub estimated_steps: u64,
     pub estimated_memory_bytes: usize,
+    /// Each rough wall or substrate surface.
+    pub surfaces: Vec<SurfaceReport>,
+}
+
+/// What a rough surface came out as at a level.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SurfaceReport {
+    /// `walls[k]` or `substrates[j]`.
+    pub owner: String,
+    /// The `ra` asked for [m] (generated surfaces).
+    pub ra_target: Option<f64>,
+    /// Profile Ra of the height field [m].
+    pub ra: f64,
+    /// Profile Ra as the particle lattice resolves it [m].
+    pub ra_sampled: f64,
+    /// Lowest and highest height [m].
+    pub z_min: f64,
+    pub z_max: f64,
+    /// Undercut pockets.
+    pub pockets: usize,
+}
+
+/// The rough surfaces of a case with their owners and mean planes.
+pub fn rough_surfaces(case: &Case) -> Vec<(String, &Roughness, f64)> {
+    let walls = case.walls.iter().enumerate().filter_map(|(k, w)| match w {
+        Wall::Rough {
+            point, roughness, ..
+        } => Some((format!("walls[{k}]"), roughness, point[2])),
+        _ => None,
+    });
+    let subs =
+        case.substrates.iter().enumerate().filter_map(|(j, s)| {
+            Some((format!("substrates[{j}]"), s.roughness.as_ref()?, s.max[2]))
+        });
+    walls.chain(subs).collect()
 }
 
 /// Samples the case and estimates steps and memory without running.
 pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::CaseError> {
     let r = case.particle_radius(level)?;
+    let r_ = r;
     let parts = sample(case, level)?;
     // Bodies released later count too.
     let later: usize = case
@@ -425,6 +557,22 @@ pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::Case
         fluid_particles: nf,
         boundary_particles: nb,
         substrate_particles: ns,
+        surfaces: rough_surfaces(case)
+            .into_iter()
+            .filter_map(|(owner, r, mean_z)| {
+                let surf = r.surface.as_deref()?;
+                let (z_min, z_max) = surf.height_range();
+                Some(SurfaceReport {
+                    owner,
+                    ra_target: r.ra,
+                    ra: surf.ra(surf.field.spacing[0]),
+                    ra_sampled: surf.sampled_ra(2.0 * r_, mean_z),
+                    z_min,
+                    z_max,
+                    pockets: surf.pockets.len(),
+                })
+            })
+            .collect(),
         estimated_steps: (case.end_time / dt).ceil() as u64,
         estimated_memory_bytes: nf * BYTES_PER_FLUID
             + nb * BYTES_PER_WALL

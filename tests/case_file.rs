@@ -940,3 +940,78 @@ fn streams_expand_reproducibly_and_validate() {
         "fluid[3].release_time",
     );
 }
+
+/// Issue 5: a rough wall and a rough substrate parse and build their surfaces; each bad
+/// roughness key is rejected by name.
+#[test]
+fn rough_surfaces_parse_and_reject_bad_keys() {
+    let wall = |rough: &str| {
+        format!(
+            "{MINIMAL}\n[[walls]]\nshape = \"rough\"\npoint = [0.5, 0.5, 0.0]\nsize = [1.0, 1.0]\n\
+             [walls.roughness]\n{rough}\n"
+        )
+    };
+    let ok = "ra = 0.01\ncorrelation_length = 0.02\nseed = 3\nundercuts_per_area = 10.0\n\
+              undercut_semi_axes = [0.04, 0.04, 0.02]\nundercut_depth = 0.01";
+    let case = parse(&wall(ok)).unwrap();
+    match &case.walls[0] {
+        Wall::Rough { roughness, .. } => {
+            let s = roughness.surface.as_ref().expect("built at load");
+            assert_eq!(s.pockets.len(), 10);
+            let ra = s.ra(s.field.spacing[0]);
+            assert!((ra / 0.01 - 1.0).abs() < 0.05, "{ra}");
+        }
+        w => panic!("{w:?}"),
+    }
+    let bad = [
+        // Measured, not imposed: 20 correlation lengths per side leave this seed's Ra 7.8 %
+        // off.
+        (
+            "ra = 0.01\ncorrelation_length = 0.05\nseed = 3",
+            "walls[0].roughness.ra",
+        ),
+        ("correlation_length = 0.05", "walls[0].roughness.ra"),
+        ("ra = 0.01", "walls[0].roughness.correlation_length"),
+        (
+            "ra = -0.01\ncorrelation_length = 0.05",
+            "walls[0].roughness.ra",
+        ),
+        (
+            "ra = 0.01\ncorrelation_length = 0.5",
+            "walls[0].roughness.correlation_length",
+        ),
+        ("height_map = \"m.csv\"\nra = 0.01", "walls[0].roughness.ra"),
+        (
+            "height_map = \"no_such.csv\"",
+            "walls[0].roughness.height_map",
+        ),
+        (
+            "ra = 0.01\ncorrelation_length = 0.05\nundercut_depth = 0.01\nundercut_semi_axes = [0.01, 0.01, 0.005]",
+            "walls[0].roughness.undercut_depth",
+        ),
+        (
+            "ra = 0.01\ncorrelation_length = 0.05\nundercuts_per_area = -1.0",
+            "undercuts_per_area",
+        ),
+        ("ra = 0.01\ncorrelation_length = 0.05\nbumps = 1", "bumps"),
+    ];
+    for (rough, field) in bad {
+        assert_fails(&wall(rough), field);
+    }
+    // A substrate whose rough top reaches below its bottom.
+    let sub = |bottom: f64| {
+        let base = MINIMAL.replace(
+            "density = 1000.0",
+            "density = 1000.0\nspecific_heat = 4000.0\nconductivity = 0.6",
+        );
+        format!(
+            "{base}\n[[materials]]\nname = \"steel\"\ndensity = 7700.0\nspecific_heat = 460.0\n\
+             conductivity = 30.0\n[[substrates]]\nmaterial = \"steel\"\nmin = [0.0, 0.0, {bottom}]\n\
+             max = [1.0, 1.0, 0.0]\n[substrates.roughness]\nra = 0.01\ncorrelation_length = 0.02\n"
+        )
+    };
+    if let Err(e) = parse(&sub(-0.2)) {
+        panic!("{e}");
+    }
+    assert_fails(&sub(-0.02), "substrates[0].min");
+}

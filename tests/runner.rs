@@ -576,7 +576,7 @@ fn reproduce_runs_every_paper_case_at_smoke() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert!(cases.len() >= 3);
+    assert!(cases.len() >= 5);
     for name in &cases {
         assert!(stdout.contains(&format!("{name}: ok")), "{stdout}");
         let m = metrics(&out.join(name));
@@ -593,7 +593,7 @@ fn reproduce_runs_every_paper_case_at_smoke() {
         }
         let t = m["sim_time"].as_f64().unwrap();
         assert!((t - 4e-6).abs() < 1e-12, "{name} ran to {t}");
-        if name.starts_with("preheated") {
+        if name.starts_with("preheated") || name == "grit_substrate" {
             let ti = m["max_interface_temperature"].as_f64().unwrap();
             assert!(ti > 500.0 && ti < 2500.0, "{name}: interface {ti}");
         }
@@ -620,7 +620,8 @@ fn reproduce_runs_every_paper_case_at_smoke() {
 }
 
 /// Issue 5: at the paper level the particle counts match the seed within 2 %: droplet
-/// 91,136, preheated cases 1,972,736 in all with a 1,881,600-particle substrate.
+/// 91,136, preheated cases 1,972,736 in all with a 1,881,600-particle substrate, the
+/// discretized grit-blasted substrate 3,520,932 in all.
 #[test]
 fn paper_level_counts_match_the_seed() {
     let check = |case: &str| {
@@ -636,6 +637,12 @@ fn paper_level_counts_match_the_seed() {
     assert!(
         near(flat["fluid_particles"].as_f64().unwrap(), 91136.0),
         "{flat}"
+    );
+    // The seed's discretized grit-blasted substrate: 3,520,932 particles in all.
+    let grit = check("cases/paper/grit_substrate.toml");
+    assert!(
+        near(grit["particles"].as_f64().unwrap(), 3_520_932.0),
+        "{grit}"
     );
     for t in ["300K", "900K"] {
         let v = check(&format!("cases/paper/preheated_{t}.toml"));
@@ -681,4 +688,132 @@ fn stream_releases_droplets_during_the_run() {
         h.last().unwrap() > &(1.5 * h[0]),
         "the second droplet's enthalpy joined"
     );
+}
+
+/// Issue 5: the grit-blasted surfaces come out with Ra within 5 % of the seed's 6 um at
+/// every level, as generated and as the particle lattice resolves them, with undercut
+/// pockets (`splat check --json` reports them).
+#[test]
+fn grit_surfaces_have_the_seeds_roughness_at_every_level() {
+    for case in [
+        "cases/paper/grit_wall.toml",
+        "cases/paper/grit_substrate.toml",
+    ] {
+        for level in ["smoke", "coarse", "paper"] {
+            let o = splat()
+                .args(["check", case, "--level", level, "--json"])
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            let sf = &v["surfaces"][0];
+            for key in ["ra", "ra_sampled"] {
+                let ra = sf[key].as_f64().unwrap();
+                assert!((ra / 6e-6 - 1.0).abs() < 0.05, "{case} {level} {key}: {ra}");
+            }
+            assert!(sf["pockets"].as_u64().unwrap() >= 10, "{sf}");
+        }
+    }
+}
+
+/// Issue 5: a measured height map (CSV of x, y, z in m) is imported as a rough wall;
+/// ragged rows, NaN and a non-uniform grid are rejected naming the file, the line and
+/// what was expected.
+#[test]
+fn height_map_import_and_its_errors() {
+    let dir = scratch("height_map");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A 60 um x 60 um map at 1 um: a sine ridge pattern of amplitude 5 um.
+    let grid = |last_x: f64| {
+        let mut csv = String::from("x,y,z\n");
+        for j in 0..=60 {
+            for i in 0..=60 {
+                let x = if i == 60 { last_x } else { i as f64 * 1e-6 };
+                let y = j as f64 * 1e-6;
+                let z = 5e-6 * (2.0 * std::f64::consts::PI * x / 2e-5).sin();
+                csv.push_str(&format!("{x:e},{y:e},{z:e}\n"));
+            }
+        }
+        csv
+    };
+    let csv = grid(60e-6);
+    std::fs::write(dir.join("map.csv"), &csv).unwrap();
+    let case = |map: &str| {
+        format!(
+            r#"name = "map"
+end_time = 1e-7
+output_interval = 1e-7
+[levels.smoke]
+particle_radius = 1e-6
+[domain]
+min = [-4e-5, -4e-5, -2e-5]
+max = [4e-5, 4e-5, 4e-5]
+[[materials]]
+name = "m"
+density = 1000.0
+[[fluid]]
+shape = "sphere"
+material = "m"
+center = [0.0, 0.0, 2e-5]
+diameter = 1.6e-5
+[[walls]]
+shape = "rough"
+point = [0.0, 0.0, 0.0]
+size = [5e-5, 5e-5]
+[walls.roughness]
+height_map = "{map}"
+"#
+        )
+    };
+    std::fs::write(dir.join("ok.toml"), case("map.csv")).unwrap();
+    let o = splat()
+        .args(["check", "--level", "smoke", "--json"])
+        .arg(dir.join("ok.toml"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // Ra of a sine of amplitude a is 2 a / pi = 3.18 um.
+    let ra = v["surfaces"][0]["ra"].as_f64().unwrap();
+    assert!(
+        (ra / (2.0 * 5e-6 / std::f64::consts::PI) - 1.0).abs() < 0.05,
+        "{ra}"
+    );
+    assert!(
+        v["boundary_particles"].as_u64().unwrap() > 2 * 25 * 25,
+        "{v}"
+    );
+    let lines: Vec<&str> = csv.lines().collect();
+    let bad = [
+        (
+            "ragged.csv",
+            format!("{}\n{}\n1e-6,2e-6\n", lines[0], lines[1]),
+            "line 3: expected 3 fields",
+        ),
+        (
+            "nan.csv",
+            csv.replacen("0e0,0e0,0e0", "0e0,0e0,NaN", 1),
+            "z is NaN",
+        ),
+        ("uneven.csv", grid(60.5e-6), "x is not uniformly spaced"),
+        (
+            "small.csv",
+            format!("{}\n0,0,0\n1e-6,0,0\n0,1e-6,0\n1e-6,1e-6,0\n", lines[0]),
+            "the map spans",
+        ),
+    ];
+    for (name, text, want) in bad {
+        std::fs::write(dir.join(name), text).unwrap();
+        std::fs::write(dir.join("bad.toml"), case(name)).unwrap();
+        let o = splat()
+            .args(["check", "--level", "smoke"])
+            .arg(dir.join("bad.toml"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        for part in ["bad.toml", "walls[0].roughness.height_map", name, want] {
+            assert!(err.contains(part), "{name}: {part:?} not in {err}");
+        }
+    }
 }

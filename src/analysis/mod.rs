@@ -289,11 +289,11 @@ impl TurningPoints {
 /// s, of the droplet's particles (fluid or rigidified) within 2 s above the wall, as the area-equivalent diameter
 /// sqrt(4 A / pi) over `diameter` (the spread factor). Issue 6 replaces the contact band by
 /// the largest connected cluster touching the substrate.
-pub fn spread_factor(solver: &Solver, surface: f64, diameter: f64) -> f64 {
+pub fn spread_factor(solver: &Solver, surface: &Surface, diameter: f64) -> f64 {
     let p = &solver.particles;
     let s = 2.0 * solver.params().particle_radius;
     let mut cells: Vec<(i64, i64)> = (0..p.len())
-        .filter(|&i| p.phase[i] != Phase::Escaped && p.x[i].z - surface < 2.0 * s)
+        .filter(|&i| p.phase[i] != Phase::Escaped && surface.height(&p.x[i]) < 2.0 * s)
         .map(|i| ((p.x[i].x / s).floor() as i64, (p.x[i].y / s).floor() as i64))
         .collect();
     cells.sort_unstable();
@@ -330,16 +330,57 @@ pub fn splat_height(solver: &Solver, surface: f64) -> f64 {
     z[k] + solver.params().particle_radius
 }
 
+/// The surface the splat lies on: the plane z = `surface_z`, or the case's rough wall or
+/// substrate (the first one), whose height above a point is phi (the distance to it).
+pub enum Surface {
+    /// z = this.
+    Plane(f64),
+    /// A rough surface.
+    Rough(std::sync::Arc<splat_solver::rough_surface::RoughSurface>),
+}
+
+impl Surface {
+    /// The surface of `case`: its first rough wall or substrate, else z = `surface_z`.
+    pub fn of(case: &Case, surface_z: f64) -> Self {
+        let walls = case.walls.iter().filter_map(|w| match w {
+            crate::case::Wall::Rough { roughness, .. } => roughness.surface.clone(),
+            _ => None,
+        });
+        let subs = case
+            .substrates
+            .iter()
+            .filter_map(|s| s.roughness.as_ref()?.surface.clone());
+        match walls.chain(subs).next() {
+            Some(r) => Surface::Rough(r),
+            None => Surface::Plane(surface_z),
+        }
+    }
+
+    /// Height of x above the surface [m] (negative inside a rough solid).
+    pub fn height(&self, x: &splat_solver::Vec3) -> f64 {
+        match self {
+            Surface::Plane(z) => x.z - z,
+            Surface::Rough(r) => r.phi(x),
+        }
+    }
+}
+
 /// Highest temperature of the substrate's contact layer [K]: substrate particles within one
-/// lattice spacing below the top of `substrates[0]` (0 without a substrate).
+/// lattice spacing below the top of `substrates[0]` (below its rough surface, if it has
+/// one; 0 without a substrate).
 pub fn interface_temperature(solver: &Solver, case: &Case) -> f64 {
     let (Some(sub), Some(spec)) = (&solver.substrate, case.substrates.first()) else {
         return 0.0;
     };
     let s = 2.0 * solver.params().particle_radius;
     let bx = solver.boundary.x();
+    let rough = spec.roughness.as_ref().and_then(|r| r.surface.clone());
+    let depth = |x: &splat_solver::Vec3| match &rough {
+        Some(r) => -r.phi(x),
+        None => spec.max[2] - x.z,
+    };
     (0..sub.substrate.len())
-        .filter(|&k| sub.conducts(k) && bx[k].z > spec.max[2] - s)
+        .filter(|&k| sub.conducts(k) && depth(&bx[k]) < s)
         .map(|k| sub.temperature[k])
         .fold(0.0, f64::max)
 }

@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 
 pub use schema::{
     Analysis, Bottom, BoundaryVolume, Case, Domain, FluidBody, KernelChoice, Level, LevelSpec,
-    Levels, Material, ParseLevelError, Physics, SolverSpec, Stream, Substrate, Vec3, Wall,
+    Levels, Material, ParseLevelError, Physics, Roughness, SolverSpec, Stream, Substrate, Vec3,
+    Wall,
 };
 
 /// Why a case file could not be loaded.
@@ -104,6 +105,11 @@ pub fn parse_case(text: &str, file: &Path) -> Result<Case, CaseError> {
         file: file.to_path_buf(),
         field: b.field,
         message: b.message,
+    })?;
+    crate::surface::resolve(&mut case).map_err(|(field, message)| CaseError::Invalid {
+        file: file.to_path_buf(),
+        field,
+        message,
     })?;
     Ok(case)
 }

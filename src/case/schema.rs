@@ -483,6 +483,24 @@ pub enum Wall {
         /// finite, > 0.
         temperature: Option<f64>,
     },
+    /// A grit-blasted (rough) rectangle with normal +z: a seeded random or measured height
+    /// field with undercut pockets; fluid above.
+    Rough {
+        /// Centre of the mean plane in m. Required; finite.
+        point: Vec3,
+        /// Extents along x and y in m. Required; both > 0.
+        size: [f64; 2],
+        /// The surface. Required.
+        roughness: Roughness,
+        /// Boundary particle layers (the solid within this many spacings of the surface).
+        /// Default 2; 1..=4.
+        layers: u32,
+        /// Viscous no-slip coupling with the fluid. Default false (free slip).
+        no_slip: bool,
+        /// Temperature in K the wall is held at (Dirichlet). Default none (adiabatic);
+        /// finite, > 0.
+        temperature: Option<f64>,
+    },
     /// Terrain `z = h(x, y)` on a uniform grid; fluid above.
     HeightField {
         /// `(x, y)` of `heights[0][0]` in m. Required; finite.
@@ -506,7 +524,7 @@ impl Wall {
     pub fn no_slip(&self) -> bool {
         match self {
             Wall::Box { no_slip, .. } | Wall::Plane { no_slip, .. } => *no_slip,
-            Wall::HeightField { no_slip, .. } => *no_slip,
+            Wall::HeightField { no_slip, .. } | Wall::Rough { no_slip, .. } => *no_slip,
         }
     }
 
@@ -514,7 +532,7 @@ impl Wall {
     pub fn temperature(&self) -> Option<f64> {
         match self {
             Wall::Box { temperature, .. } | Wall::Plane { temperature, .. } => *temperature,
-            Wall::HeightField { temperature, .. } => *temperature,
+            Wall::HeightField { temperature, .. } | Wall::Rough { temperature, .. } => *temperature,
         }
     }
 
@@ -522,7 +540,7 @@ impl Wall {
     pub fn layers(&self) -> u32 {
         match self {
             Wall::Box { layers, .. } | Wall::Plane { layers, .. } => *layers,
-            Wall::HeightField { layers, .. } => *layers,
+            Wall::HeightField { layers, .. } | Wall::Rough { layers, .. } => *layers,
         }
     }
 }
@@ -566,16 +584,8 @@ pub struct Stream {
 impl Stream {
     /// The stream's spheres.
     pub fn bodies(&self) -> Vec<FluidBody> {
-        let mut state = self.seed;
-        let mut next = || {
-            // splitmix64 (Steele, Lea & Flood 2014): a uniform double in [0, 1).
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = splat_solver::rng::SplitMix64(self.seed);
+        let mut next = || rng.unit();
         (0..self.count)
             .map(|k| {
                 let (u, v) = (next(), next());
@@ -632,6 +642,50 @@ pub struct Substrate {
     /// Viscous no-slip coupling with the fluid. Default false (free slip).
     #[serde(default)]
     pub no_slip: bool,
+    /// A rough (grit-blasted) top surface with its mean at `max` z. Default none (flat).
+    #[serde(default)]
+    pub roughness: Option<Roughness>,
+}
+
+/// A grit-blasted surface (`roughness` of a rough wall or a substrate): generated from `ra`,
+/// `correlation_length` and `seed`, or read from `height_map`; plus undercut pockets.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Roughness {
+    /// Profile Ra of the generated surface in m. Required unless `height_map`; > 0.
+    #[serde(default)]
+    pub ra: Option<f64>,
+    /// Correlation length of the generated surface (autocorrelation exp(-r^2 / l^2)) in m.
+    /// Required unless `height_map`; > 0.
+    #[serde(default)]
+    pub correlation_length: Option<f64>,
+    /// Seed of the generated surface and of the pocket positions. Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// CSV file of a measured height map (x, y, z per line, m, on a uniform grid), relative
+    /// to the case file; levelled to its mean and centred on the wall. Default none.
+    #[serde(default)]
+    pub height_map: Option<PathBuf>,
+    /// Undercut pockets per unit area in 1/m^2. Default 0; >= 0.
+    #[serde(default)]
+    pub undercuts_per_area: f64,
+    /// Semi-axes (x, y, z) of each pocket in m. Default [8e-6, 8e-6, 5e-6]; each > 0.
+    #[serde(default = "default_undercut_semi_axes")]
+    pub undercut_semi_axes: Vec3,
+    /// Depth of each pocket's centre below the local surface in m. Default 3e-6; in
+    /// [0, undercut_semi_axes z).
+    #[serde(default = "default_undercut_depth")]
+    pub undercut_depth: f64,
+    /// The surface built when the case is loaded (not part of the file format).
+    #[serde(skip)]
+    pub surface: Option<std::sync::Arc<splat_solver::rough_surface::RoughSurface>>,
+}
+
+fn default_undercut_semi_axes() -> Vec3 {
+    [8e-6, 8e-6, 5e-6]
+}
+fn default_undercut_depth() -> f64 {
+    3e-6
 }
 
 fn default_temperature() -> f64 {

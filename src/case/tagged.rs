@@ -15,7 +15,7 @@ use std::marker::PhantomData;
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, Visitor, value::MapAccessDeserializer};
 
-use super::schema::{Analysis, FluidBody, Vec3, Wall};
+use super::schema::{Analysis, FluidBody, Roughness, Vec3, Wall};
 
 /// Default boundary particle layers of every wall.
 pub(super) const DEFAULT_LAYERS: u32 = 2;
@@ -169,6 +169,7 @@ enum WallShape {
     Box,
     Plane,
     HeightField,
+    Rough,
 }
 
 #[derive(Deserialize)]
@@ -187,6 +188,7 @@ struct WallRaw {
     origin: Option<[f64; 2]>,
     spacing: Option<[f64; 2]>,
     heights: Option<Vec<Vec<f64>>>,
+    roughness: Option<Roughness>,
 }
 
 impl TryFrom<WallRaw> for Wall {
@@ -203,6 +205,7 @@ impl TryFrom<WallRaw> for Wall {
             ("origin", r.origin.is_some()),
             ("spacing", r.spacing.is_some()),
             ("heights", r.heights.is_some()),
+            ("roughness", r.roughness.is_some()),
         ];
         let layers = r.layers.unwrap_or(DEFAULT_LAYERS);
         let no_slip = r.no_slip.unwrap_or(false);
@@ -235,6 +238,19 @@ impl TryFrom<WallRaw> for Wall {
                     point: need(t, "point", r.point)?,
                     normal: need(t, "normal", r.normal)?,
                     size: need(t, "size", r.size)?,
+                    layers,
+                    no_slip,
+                    temperature,
+                }
+            }
+            WallShape::Rough => {
+                let t = "shape = \"rough\"";
+                let keys = ["shape", "layers", "no_slip", "point", "size", "roughness"];
+                only(t, &present, &keys)?;
+                Wall::Rough {
+                    point: need(t, "point", r.point)?,
+                    size: need(t, "size", r.size)?,
+                    roughness: need(t, "roughness", r.roughness)?,
                     layers,
                     no_slip,
                     temperature,

@@ -4,7 +4,7 @@
 
 use std::collections::HashSet;
 
-use super::schema::{Analysis, Case, FluidBody, Vec3, Wall};
+use super::schema::{Analysis, Case, FluidBody, Roughness, Vec3, Wall};
 
 /// A failing field: its key path and what is wrong with it.
 #[derive(Debug)]
@@ -429,6 +429,16 @@ fn wall(p: &str, wall: &mut Wall) -> V {
             *normal = unit(&format!("{p}.normal"), normal)?;
             positive_all(&format!("{p}.size"), size)
         }
+        Wall::Rough {
+            point,
+            size,
+            roughness: r,
+            ..
+        } => {
+            finite_all(&format!("{p}.point"), point)?;
+            positive_all(&format!("{p}.size"), size)?;
+            roughness(&format!("{p}.roughness"), r, size[0].min(size[1]))
+        }
         Wall::HeightField {
             origin,
             spacing,
@@ -454,6 +464,68 @@ fn wall(p: &str, wall: &mut Wall) -> V {
             Ok(())
         }
     }
+}
+
+/// A rough surface over a square of side at least `side` [m].
+fn roughness(p: &str, r: &Roughness, side: f64) -> V {
+    match &r.height_map {
+        Some(_) => {
+            for (k, set) in [
+                ("ra", r.ra.is_some()),
+                ("correlation_length", r.correlation_length.is_some()),
+            ] {
+                if set {
+                    bad(
+                        format!("{p}.{k}"),
+                        "only for a generated surface: a height_map brings its own heights",
+                    )?;
+                }
+            }
+        }
+        None => {
+            let (Some(ra), Some(l)) = (r.ra, r.correlation_length) else {
+                let k = if r.ra.is_none() {
+                    "ra"
+                } else {
+                    "correlation_length"
+                };
+                return bad(
+                    format!("{p}.{k}"),
+                    "required for a generated surface (or give height_map)",
+                );
+            };
+            positive(&format!("{p}.ra"), ra)?;
+            positive(&format!("{p}.correlation_length"), l)?;
+            if l > 0.25 * side {
+                bad(
+                    format!("{p}.correlation_length"),
+                    format!(
+                        "expected at most a quarter of the surface's side {side:e} m, got {l:e} m"
+                    ),
+                )?;
+            }
+        }
+    }
+    let n = r.undercuts_per_area;
+    if !(n.is_finite() && n >= 0.0) {
+        bad(
+            format!("{p}.undercuts_per_area"),
+            format!("expected a number of pockets per m^2 >= 0, got {n}"),
+        )?;
+    }
+    positive_all(&format!("{p}.undercut_semi_axes"), &r.undercut_semi_axes)?;
+    let d = r.undercut_depth;
+    if !(d.is_finite() && d >= 0.0 && d < r.undercut_semi_axes[2]) {
+        bad(
+            format!("{p}.undercut_depth"),
+            format!(
+                "expected a depth in [0, {:e}) m (below the pocket's z semi-axis, so it opens \
+                 to the surface), got {d}",
+                r.undercut_semi_axes[2]
+            ),
+        )?;
+    }
+    Ok(())
 }
 
 fn streams(case: &Case) -> V {
@@ -505,6 +577,10 @@ fn substrates(case: &Case) -> V {
         }
         if let Some(hc) = sub.contact_conductance {
             positive(&format!("{p}.contact_conductance"), hc)?;
+        }
+        if let Some(r) = &sub.roughness {
+            let side = (sub.max[0] - sub.min[0]).min(sub.max[1] - sub.min[1]);
+            roughness(&format!("{p}.roughness"), r, side)?;
         }
         let side = (0..3)
             .map(|a| sub.max[a] - sub.min[a])

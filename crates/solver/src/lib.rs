@@ -12,6 +12,8 @@ pub mod model;
 pub mod neighbour;
 pub mod par;
 pub mod pipeline;
+pub mod rng;
+pub mod rough_surface;
 pub mod sampling;
 pub mod stage;
 pub mod state;

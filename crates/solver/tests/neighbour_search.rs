@@ -13,6 +13,7 @@ use splat_solver::Vec3;
 use splat_solver::domain::Domain;
 use splat_solver::kernel::{Kernel, KernelKind};
 use splat_solver::neighbour::{CellGrid, GridSpec, Neighbours, brute_force};
+use splat_solver::rng::SplitMix64;
 use splat_solver::state::Phase;
 use std::sync::OnceLock;
 
@@ -25,20 +26,16 @@ fn config(cases: u32) -> Config {
     }
 }
 
-/// SplitMix64: small, seedable, good enough to spread points.
-struct Rng(u64);
+/// SplitMix64 (the solver's) with the helpers these tests draw with.
+struct Rng(SplitMix64);
 
 impl Rng {
     fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in [0, 1).
     fn f(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.unit()
     }
     fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.f()
@@ -438,7 +435,7 @@ proptest! {
         m in 0usize..300,
         rigid in prop_oneof![Just(0.0), Just(0.2), Just(1.0)],
     ) {
-        let mut rng = Rng(seed);
+        let mut rng = Rng(SplitMix64(seed));
         let domain = domain(&mut rng, h, [false; 3]);
         let x = points(&mut rng, fl, n, &domain, h);
         let bx = points(&mut rng, bl, m, &domain, h);
@@ -460,7 +457,7 @@ proptest! {
         n in 0usize..400,
         m in 0usize..300,
     ) {
-        let mut rng = Rng(seed);
+        let mut rng = Rng(SplitMix64(seed));
         let periodic = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
         let domain = domain(&mut rng, h, periodic);
         let x = points(&mut rng, fl, n, &domain, h);
@@ -481,7 +478,7 @@ proptest! {
         mask in 0u8..8,
         pairs in 1usize..150,
     ) {
-        let mut rng = Rng(seed);
+        let mut rng = Rng(SplitMix64(seed));
         let periodic = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
         let domain = domain(&mut rng, h, periodic);
         let x = straddling_pairs(&mut rng, &domain, h, pairs);
@@ -504,7 +501,7 @@ proptest! {
         n in 0usize..1500,
         m in 0usize..600,
     ) {
-        let mut rng = Rng(seed);
+        let mut rng = Rng(SplitMix64(seed));
         let periodic = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
         let domain = domain(&mut rng, h, periodic);
         let x = points(&mut rng, fl, n, &domain, h);
@@ -621,7 +618,7 @@ fn periodic_axis_of_exactly_three_support_radii_is_accepted() {
 /// `bug_pair_just_inside_support_is_missed`); the message counts the missed pairs.
 #[test]
 fn straddling_pairs_are_found_exactly() {
-    let mut rng = Rng(0x5EED);
+    let mut rng = Rng(SplitMix64(0x5EED));
     let (mut missed, mut total, mut first) = (0usize, 0usize, None);
     let mut by_mask = [0usize; 8];
     for case in 0..400 {
