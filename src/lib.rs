@@ -6,6 +6,7 @@ pub mod bench;
 pub mod case;
 pub mod io;
 pub mod material;
+pub mod metrics;
 pub mod reproduce;
 pub mod run;
 pub mod scene;

@@ -164,12 +164,25 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::DamBreak {}) => header.push("front_x"),
         Some(Analysis::Poiseuille { .. }) => header.push("poiseuille_error"),
         Some(Analysis::Sphericity {}) => header.push("sphericity"),
-        Some(Analysis::Spread { .. }) => header.push("spread_factor"),
+        Some(Analysis::Spread { .. }) => header.extend(["spread_factor", "deposit_spread_factor"]),
         Some(Analysis::OscillatingDroplet {}) => header.push("deformation"),
         None => {}
     }
-    // Largest spread factor at output times and when it was reached.
-    let mut spread_max = (0.0f64, 0.0f64);
+    // The splat over the output times.
+    let mut spread = match &case.analysis {
+        Some(Analysis::Spread {
+            diameter,
+            surface_z,
+            profile_times,
+        }) => Some(crate::metrics::SpreadTracker::new(
+            case,
+            *diameter,
+            *surface_z,
+            2.0 * case.particle_radius(opts.level)?,
+            profile_times,
+        )),
+        _ => None,
+    };
     // Turning points of the deformation, with a tenth of the initial one as hysteresis.
     let d0 = analysis::deformation(&solver);
     let mut turning = analysis::TurningPoints::new(0.1 * d0.abs());
@@ -267,19 +280,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     row.push(analysis::poiseuille_error(&solver, channel, g_x, &nu))
                 }
                 Some(Analysis::Sphericity {}) => row.push(analysis::sphericity(&solver)),
-                Some(Analysis::Spread {
-                    diameter,
-                    surface_z,
-                }) => {
-                    let xi = analysis::spread_factor(
-                        &solver,
-                        &analysis::Surface::of(case, surface_z),
-                        diameter,
-                    );
-                    if xi > spread_max.0 {
-                        spread_max = (xi, t);
-                    }
-                    row.push(xi)
+                Some(Analysis::Spread { .. }) => {
+                    let tracker = spread.as_mut().expect("spread analysis has a tracker");
+                    row.extend(tracker.sample(&solver, t))
                 }
                 Some(Analysis::OscillatingDroplet {}) => row.push(analysis::deformation(&solver)),
                 None => {}
@@ -419,20 +422,13 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Sphericity {}) => {
             metrics.insert("sphericity".into(), analysis::sphericity(&solver));
         }
-        Some(Analysis::Spread {
-            diameter,
-            surface_z,
-        }) => {
-            metrics.insert("spread_factor_max".into(), spread_max.0);
-            metrics.insert("spread_factor_max_time".into(), spread_max.1);
-            let xi =
-                analysis::spread_factor(&solver, &analysis::Surface::of(case, surface_z), diameter);
-            metrics.insert("spread_factor".into(), xi);
-            metrics.insert("splat_diameter".into(), xi * diameter);
-            metrics.insert(
-                "splat_height".into(),
-                analysis::splat_height(&solver, surface_z),
-            );
+        Some(Analysis::Spread { .. }) => {
+            if let Some(tracker) = &spread {
+                tracker.finish(&solver, &mut metrics);
+                if !tracker.profiles.is_empty() {
+                    write_profiles(&opts.out.join("profiles.csv"), &tracker.profiles)?;
+                }
+            }
         }
         Some(Analysis::OscillatingDroplet {}) => {
             let m = &case.materials[0];
@@ -706,4 +702,14 @@ fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunError> {
         },
     ];
     write_vtu(path, b.x(), &fields).map_err(|e| RunError::io(path, e))
+}
+
+/// `profiles.csv`: t [s], z [m], mean temperature [K] and particle count per layer of the
+/// vertical profiles through the splat centre.
+fn write_profiles(path: &Path, rows: &[[f64; 4]]) -> Result<(), RunError> {
+    let mut text = String::from("t,z,temperature,particles\n");
+    for r in rows {
+        text.push_str(&format!("{:e},{:e},{:e},{}\n", r[0], r[1], r[2], r[3]));
+    }
+    write_atomic(path, text.as_bytes()).map_err(|e| RunError::io(path, e))
 }

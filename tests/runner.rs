@@ -576,14 +576,21 @@ fn reproduce_runs_every_paper_case_at_smoke() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
-    assert!(cases.len() >= 5);
+    assert!(cases.len() >= 6);
     for name in &cases {
         assert!(stdout.contains(&format!("{name}: ok")), "{stdout}");
         let m = metrics(&out.join(name));
         for key in [
             "spread_factor",
             "splat_diameter",
+            "splat_diameter_max",
             "splat_height",
+            "splash_fraction",
+            "circularity",
+            "deposit_spread_factor",
+            "deposited_fraction",
+            "contact_area_ratio",
+            "cooling_rate",
             "solid_fraction",
             "particles",
             "steps",
@@ -591,8 +598,21 @@ fn reproduce_runs_every_paper_case_at_smoke() {
         ] {
             assert!(m.contains_key(key), "{name}: {key} missing");
         }
+        let frac =
+            m["splash_fraction"].as_f64().unwrap() + m["deposited_fraction"].as_f64().unwrap();
+        assert!(frac >= 1.0 - 1e-12, "{name}: splat is part of the deposit");
+        if name == "buildup_20" {
+            let p = m["coating_porosity"].as_f64().unwrap();
+            assert!((0.0..1.0).contains(&p), "{name}: porosity {p}");
+            assert!(m["coating_thickness_mean"].as_f64().unwrap() > 0.0);
+        } else if name.starts_with("preheated") || name == "grit_substrate" {
+            // The temperature profile through splat and substrate at 2 us.
+            let prof = std::fs::read_to_string(out.join(name).join("profiles.csv")).unwrap();
+            assert!(prof.lines().count() > 5, "{name}: {prof}");
+        }
         let t = m["sim_time"].as_f64().unwrap();
-        assert!((t - 4e-6).abs() < 1e-12, "{name} ran to {t}");
+        let end = if name == "buildup_20" { 3e-5 } else { 4e-6 };
+        assert!((t - end).abs() < 1e-12 * end / 4e-6, "{name} ran to {t}");
         if name.starts_with("preheated") || name == "grit_substrate" {
             let ti = m["max_interface_temperature"].as_f64().unwrap();
             assert!(ti > 500.0 && ti < 2500.0, "{name}: interface {ti}");
@@ -621,7 +641,7 @@ fn reproduce_runs_every_paper_case_at_smoke() {
 
 /// Issue 5: at the paper level the particle counts match the seed within 2 %: droplet
 /// 91,136, preheated cases 1,972,736 in all with a 1,881,600-particle substrate, the
-/// discretized grit-blasted substrate 3,520,932 in all.
+/// discretized grit-blasted substrate 3,520,932 in all, the build-up 1,822,720.
 #[test]
 fn paper_level_counts_match_the_seed() {
     let check = |case: &str| {
@@ -637,6 +657,12 @@ fn paper_level_counts_match_the_seed() {
     assert!(
         near(flat["fluid_particles"].as_f64().unwrap(), 91136.0),
         "{flat}"
+    );
+    // The build-up: 20 droplets, 1,822,720 particles.
+    let buildup = check("cases/paper/buildup_20.toml");
+    assert!(
+        near(buildup["fluid_particles"].as_f64().unwrap(), 1_822_720.0),
+        "{buildup}"
     );
     // The seed's discretized grit-blasted substrate: 3,520,932 particles in all.
     let grit = check("cases/paper/grit_substrate.toml");

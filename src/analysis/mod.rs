@@ -285,23 +285,6 @@ impl TurningPoints {
     }
 }
 
-/// Splat footprint on a wall at z = `surface`: the top-view raster, at the lattice spacing
-/// s, of the droplet's particles (fluid or rigidified) within 2 s above the wall, as the area-equivalent diameter
-/// sqrt(4 A / pi) over `diameter` (the spread factor). Issue 6 replaces the contact band by
-/// the largest connected cluster touching the substrate.
-pub fn spread_factor(solver: &Solver, surface: &Surface, diameter: f64) -> f64 {
-    let p = &solver.particles;
-    let s = 2.0 * solver.params().particle_radius;
-    let mut cells: Vec<(i64, i64)> = (0..p.len())
-        .filter(|&i| p.phase[i] != Phase::Escaped && surface.height(&p.x[i]) < 2.0 * s)
-        .map(|i| ((p.x[i].x / s).floor() as i64, (p.x[i].y / s).floor() as i64))
-        .collect();
-    cells.sort_unstable();
-    cells.dedup();
-    let area = cells.len() as f64 * s * s;
-    (4.0 * area / std::f64::consts::PI).sqrt() / diameter
-}
-
 /// Mass fraction of the dynamic particles that have rigidified [-].
 pub fn solid_fraction(solver: &Solver) -> f64 {
     let p = &solver.particles;
@@ -311,23 +294,6 @@ pub fn solid_fraction(solver: &Solver) -> f64 {
         .filter(|&i| p.phase[i] == Phase::Rigid)
         .fold(0.0, |s, i| s + p.mass[i]);
     if total > 0.0 { rigid / total } else { 0.0 }
-}
-
-/// Height of the splat above a wall at z = `surface` [m]: the 99th percentile of the
-/// droplet particles' heights plus one particle radius (the percentile ignores a few
-/// splashed strays; issue 6 takes the deposited cluster instead).
-pub fn splat_height(solver: &Solver, surface: f64) -> f64 {
-    let p = &solver.particles;
-    let mut z: Vec<f64> = (0..p.len())
-        .filter(|&i| p.phase[i] != Phase::Escaped)
-        .map(|i| p.x[i].z - surface)
-        .collect();
-    if z.is_empty() {
-        return 0.0;
-    }
-    z.sort_unstable_by(f64::total_cmp);
-    let k = ((0.99 * z.len() as f64) as usize).min(z.len() - 1);
-    z[k] + solver.params().particle_radius
 }
 
 /// The surface the splat lies on: the plane z = `surface_z`, or the case's rough wall or

@@ -720,6 +720,9 @@ pub enum Analysis {
         diameter: f64,
         /// z of the wall surface in m. Required; finite.
         surface_z: f64,
+        /// Times in s at which the vertical temperature profile through the splat centre
+        /// is taken (`profiles.csv`). Default none; each in [0, `end_time`].
+        profile_times: Vec<f64>,
     },
     /// Droplet shape: series and final metric `sphericity`.
     Sphericity {},

@@ -297,6 +297,7 @@ struct AnalysisRaw {
     diameter: Option<f64>,
     surface_z: Option<f64>,
     interface_z: Option<f64>,
+    profile_times: Option<Vec<f64>>,
 }
 
 impl TryFrom<AnalysisRaw> for Analysis {
@@ -309,6 +310,7 @@ impl TryFrom<AnalysisRaw> for Analysis {
             ("diameter", r.diameter.is_some()),
             ("surface_z", r.surface_z.is_some()),
             ("interface_z", r.interface_z.is_some()),
+            ("profile_times", r.profile_times.is_some()),
         ];
         Ok(match r.kind {
             AnalysisKind::Hydrostatic => {
@@ -324,10 +326,15 @@ impl TryFrom<AnalysisRaw> for Analysis {
             }
             AnalysisKind::Spread => {
                 let t = "kind = \"spread\"";
-                only(t, &present, &["kind", "diameter", "surface_z"])?;
+                only(
+                    t,
+                    &present,
+                    &["kind", "diameter", "surface_z", "profile_times"],
+                )?;
                 Analysis::Spread {
                     diameter: need(t, "diameter", r.diameter)?,
                     surface_z: need(t, "surface_z", r.surface_z)?,
+                    profile_times: r.profile_times.unwrap_or_default(),
                 }
             }
             AnalysisKind::Sphericity => {

@@ -629,6 +629,7 @@ fn analysis(case: &Case) -> V {
     if let Some(Analysis::Spread {
         diameter,
         surface_z,
+        ref profile_times,
     }) = case.analysis
     {
         positive("analysis.diameter", diameter)?;
@@ -636,6 +637,18 @@ fn analysis(case: &Case) -> V {
             bad(
                 "analysis.surface_z",
                 format!("expected a finite z in m, got {surface_z}"),
+            )?;
+        }
+        if let Some(t) = profile_times
+            .iter()
+            .find(|t| !(t.is_finite() && **t >= 0.0 && **t <= case.end_time))
+        {
+            bad(
+                "analysis.profile_times",
+                format!(
+                    "expected times in [0, end_time = {}] s, got {t}",
+                    case.end_time
+                ),
             )?;
         }
     }

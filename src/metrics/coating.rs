@@ -1,0 +1,244 @@
+//! Material filling space: the colour field of a set of particles, the build-up's coating
+//! (porosity, thickness, deposited fraction) and the grit cases' undercut filling.
+//!
+//! A point is inside the material when the colour c(p) = sum_j V_j W(|p - x_j|) of the
+//! particles, with the solver's kernel and the particles' rest volumes, exceeds 1/2 (1 in
+//! dense material at rest, 1/2 at a flat free surface).
+
+use std::collections::HashMap;
+
+use splat_solver::Vec3;
+use splat_solver::kernel::Kernel;
+use splat_solver::rough_surface::RoughSurface;
+
+/// Particles binned for colour evaluation.
+pub struct Colour<'a> {
+    x: &'a [Vec3],
+    volume: &'a [f64],
+    kernel: Kernel,
+    grid: HashMap<(i64, i64, i64), Vec<usize>>,
+}
+
+impl<'a> Colour<'a> {
+    /// The colour field of particles `x` with volumes `volume`, restricted to `members`.
+    pub fn new(x: &'a [Vec3], volume: &'a [f64], members: &[usize], kernel: Kernel) -> Self {
+        let h = kernel.support_radius();
+        let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+        for &i in members {
+            grid.entry(Self::key(&x[i], h)).or_default().push(i);
+        }
+        Self {
+            x,
+            volume,
+            kernel,
+            grid,
+        }
+    }
+
+    fn key(p: &Vec3, h: f64) -> (i64, i64, i64) {
+        (
+            (p.x / h).floor() as i64,
+            (p.y / h).floor() as i64,
+            (p.z / h).floor() as i64,
+        )
+    }
+
+    /// c(p).
+    pub fn at(&self, p: &Vec3) -> f64 {
+        let h = self.kernel.support_radius();
+        let (a, b, c) = Self::key(p, h);
+        let mut sum = 0.0;
+        for da in -1..=1 {
+            for db in -1..=1 {
+                for dc in -1..=1 {
+                    if let Some(js) = self.grid.get(&(a + da, b + db, c + dc)) {
+                        for &j in js {
+                            sum += self.volume[j] * self.kernel.w((self.x[j] - p).norm());
+                        }
+                    }
+                }
+            }
+        }
+        sum
+    }
+
+    /// Whether p lies inside the material.
+    pub fn inside(&self, p: &Vec3) -> bool {
+        self.at(p) > 0.5
+    }
+}
+
+/// The coating of a build-up over a flat surface at z = `surface_z`.
+#[derive(Clone, Debug, Default)]
+pub struct Coating {
+    /// Void volume fraction inside the envelope [-].
+    pub porosity: f64,
+    /// Mean thickness of the covered columns [m].
+    pub thickness_mean: f64,
+    /// Covered columns over the region's columns [-].
+    pub coverage: f64,
+}
+
+/// The coating formed by particles `members` of `x` over the region [lo, hi] (x, y): per
+/// column of side s, the envelope runs from the surface to the top of the highest member
+/// in the column (its height plus s / 2); voxels of side s inside it whose centre has
+/// colour <= 1/2 are voids.
+pub fn coating(
+    colour: &Colour,
+    members: &[usize],
+    surface_z: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    s: f64,
+) -> Coating {
+    let x = colour.x;
+    let n = [0, 1].map(|k| ((hi[k] - lo[k]) / s).floor().max(1.0) as usize);
+    let mut top = vec![f64::NEG_INFINITY; n[0] * n[1]];
+    for &i in members {
+        let (ci, cj) = (
+            ((x[i].x - lo[0]) / s).floor(),
+            ((x[i].y - lo[1]) / s).floor(),
+        );
+        if ci < 0.0 || cj < 0.0 || ci >= n[0] as f64 || cj >= n[1] as f64 {
+            continue;
+        }
+        let c = cj as usize * n[0] + ci as usize;
+        top[c] = top[c].max(x[i].z - surface_z + 0.5 * s);
+    }
+    let (mut voxels, mut voids, mut covered, mut thick) = (0usize, 0usize, 0usize, 0.0);
+    for j in 0..n[1] {
+        for i in 0..n[0] {
+            let t = top[j * n[0] + i];
+            if t <= 0.0 {
+                continue;
+            }
+            covered += 1;
+            thick += t;
+            let layers = (t / s).round().max(1.0) as usize;
+            for k in 0..layers {
+                let p = Vec3::new(
+                    lo[0] + (i as f64 + 0.5) * s,
+                    lo[1] + (j as f64 + 0.5) * s,
+                    surface_z + (k as f64 + 0.5) * s,
+                );
+                voxels += 1;
+                if !colour.inside(&p) {
+                    voids += 1;
+                }
+            }
+        }
+    }
+    Coating {
+        porosity: if voxels > 0 {
+            voids as f64 / voxels as f64
+        } else {
+            0.0
+        },
+        thickness_mean: if covered > 0 {
+            thick / covered as f64
+        } else {
+            0.0
+        },
+        coverage: covered as f64 / (n[0] * n[1]) as f64,
+    }
+}
+
+/// Fraction of the undercut cavity volume (pocket space below the height field) of the
+/// pockets whose centre lies under `footprint` cells that the splat's material fills,
+/// sampled at spacing s / 2; None when no pocket lies under the footprint.
+pub fn undercut_fill(
+    surface: &RoughSurface,
+    colour: &Colour,
+    footprint: &super::footprint::Footprint,
+    s: f64,
+) -> Option<f64> {
+    let cell = footprint.cell;
+    let d = 0.5 * s;
+    let (mut cavity, mut filled) = (0usize, 0usize);
+    for p in &surface.pockets {
+        let key = (
+            (p.centre.x / cell).floor() as i64,
+            (p.centre.y / cell).floor() as i64,
+        );
+        if !footprint.cells.contains(&key) {
+            continue;
+        }
+        let a = p.semi_axes;
+        let m = [a.x, a.y, a.z].map(|v| (v / d).ceil() as i64);
+        for k in -m[2]..=m[2] {
+            for j in -m[1]..=m[1] {
+                for i in -m[0]..=m[0] {
+                    let o = Vec3::new(i as f64, j as f64, k as f64) * d;
+                    if o.component_div(&a).norm_squared() >= 1.0 {
+                        continue;
+                    }
+                    let q = p.centre + o;
+                    if q.z >= surface.field.height(q.x, q.y) {
+                        continue; // open air above the height field, not a cavity
+                    }
+                    cavity += 1;
+                    if colour.inside(&q) {
+                        filled += 1;
+                    }
+                }
+            }
+        }
+    }
+    (cavity > 0).then(|| filled as f64 / cavity as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use splat_solver::kernel::KernelKind;
+
+    /// A dense slab is not porous; with a cube cut out of it, the porosity is the cube's
+    /// share of the envelope.
+    #[test]
+    fn porosity_of_a_slab_with_a_hole() {
+        let s = 1.0;
+        let kernel = Kernel::new(KernelKind::CubicSpline, 2.0 * s);
+        let mut x = Vec::new();
+        for k in 0..10 {
+            for j in 0..20 {
+                for i in 0..20 {
+                    let inside_hole =
+                        (5..11).contains(&i) && (5..11).contains(&j) && (2..8).contains(&k);
+                    if !inside_hole {
+                        x.push(Vec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5));
+                    }
+                }
+            }
+        }
+        let v = vec![1.0; x.len()];
+        let all: Vec<usize> = (0..x.len()).collect();
+        let c = Colour::new(&x, &v, &all, kernel);
+        assert!((c.at(&Vec3::new(15.0, 15.0, 5.0)) - 1.0).abs() < 0.05);
+        assert!(c.at(&Vec3::new(8.0, 8.0, 5.0)) < 0.01);
+        let dense = {
+            let x2: Vec<Vec3> = (0..10)
+                .flat_map(|k| {
+                    (0..20).flat_map(move |j| {
+                        (0..20)
+                            .map(move |i| Vec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5))
+                    })
+                })
+                .collect();
+            let v2 = vec![1.0; x2.len()];
+            let all2: Vec<usize> = (0..x2.len()).collect();
+            let c2 = Colour::new(&x2, &v2, &all2, kernel);
+            coating(&c2, &all2, 0.0, [4.0, 4.0], [16.0, 16.0], s)
+        };
+        assert!(dense.porosity < 1e-12, "{dense:?}");
+        assert!((dense.thickness_mean - 10.0).abs() < 1e-12);
+        assert!((dense.coverage - 1.0).abs() < 1e-12);
+        let holed = coating(&c, &all, 0.0, [4.0, 4.0], [16.0, 16.0], s);
+        // The hole: 6 x 6 x 6 of 12 x 12 x 10 voxels; its rim voxels read about 1/2.
+        let want = 216.0 / 1440.0;
+        assert!(
+            (holed.porosity / want - 1.0).abs() < 0.5,
+            "{holed:?} vs {want}"
+        );
+        assert!(holed.porosity > 0.05);
+    }
+}
