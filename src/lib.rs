@@ -7,6 +7,7 @@ pub mod case;
 pub mod io;
 pub mod material;
 pub mod metrics;
+pub mod report;
 pub mod reproduce;
 pub mod run;
 pub mod scene;

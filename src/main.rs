@@ -1,4 +1,4 @@
-//! The `splat` command line: run | reproduce | check | bench.
+//! The `splat` command line: run | reproduce | report | check | bench.
 
 use clap::{Parser, Subcommand};
 use splat::case::{Level, load_case};
@@ -53,12 +53,36 @@ enum Command {
         /// Folder of the paper cases.
         #[arg(long, default_value = "cases/paper")]
         cases: PathBuf,
+        /// Folder of the verification cases (run into DIR/verification/).
+        #[arg(long, default_value = "cases/verification")]
+        verification: PathBuf,
+        /// Level of the verification cases (default: --level).
+        #[arg(long)]
+        verification_level: Option<Level>,
+        /// Skip the verification cases.
+        #[arg(long)]
+        no_verification: bool,
+        /// Folder of paper.toml and analytic.toml.
+        #[arg(long, default_value = "reference")]
+        reference: PathBuf,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
         /// Skip the VTU frames.
         #[arg(long)]
         no_frames: bool,
+    },
+    /// Render DIR/index.md, index.html, summary.json and figures from the outputs in DIR
+    /// (merging shards) without running anything.
+    Report {
+        /// The reproduction folder.
+        dir: PathBuf,
+        /// Folder of the paper cases (for paper-level particle counts).
+        #[arg(long, default_value = "cases/paper")]
+        cases: PathBuf,
+        /// Folder of paper.toml and analytic.toml.
+        #[arg(long, default_value = "reference")]
+        reference: PathBuf,
     },
     /// Validate a case and print its particle counts, estimated steps and memory.
     Check {
@@ -189,6 +213,10 @@ fn main() -> ExitCode {
             only,
             shard,
             cases,
+            verification,
+            verification_level,
+            no_verification,
+            reference,
             threads,
             no_frames,
         } => with_threads(threads, || {
@@ -204,6 +232,8 @@ fn main() -> ExitCode {
                 only: only.map(|s| s.split(',').map(|n| n.trim().to_string()).collect()),
                 shard,
                 frames: !no_frames,
+                verification: (!no_verification).then_some(verification),
+                verification_level: verification_level.unwrap_or(level),
             };
             match splat::reproduce::reproduce(&opts) {
                 Err(e) => fail(2, &e),
@@ -224,13 +254,28 @@ fn main() -> ExitCode {
                         outcomes.len(),
                         opts.out.display()
                     );
+                    let ro = splat::report::ReportOptions {
+                        dir: opts.out.clone(),
+                        cases: opts.cases.clone(),
+                        reference,
+                    };
+                    let code = report_exit(&ro);
                     if failed > 0 {
                         ExitCode::from(3)
                     } else {
-                        ExitCode::SUCCESS
+                        code
                     }
                 }
             }
+        }),
+        Command::Report {
+            dir,
+            cases,
+            reference,
+        } => report_exit(&splat::report::ReportOptions {
+            dir,
+            cases,
+            reference,
         }),
         Command::Check { case, level, json } => {
             let report = load_case(&case).and_then(|c| splat::scene::check(&c, level));
@@ -357,5 +402,28 @@ fn with_threads(threads: Option<usize>, f: impl FnOnce() -> ExitCode + Send) -> 
     match b.build() {
         Ok(pool) => pool.install(f),
         Err(e) => fail(2, &format!("cannot start threads: {e}")),
+    }
+}
+
+/// Renders the report and prints its verdict; exit 0 when every comparison passes, 1 when
+/// one fails, 2 when the report cannot be made.
+fn report_exit(opts: &splat::report::ReportOptions) -> ExitCode {
+    match splat::report::render(opts) {
+        Err(e) => fail(2, &format!("report: {e}")),
+        Ok(s) => {
+            let all = s.comparisons.iter().chain(&s.verification);
+            let failed = all.clone().filter(|c| c.pass == Some(false)).count();
+            println!(
+                "report: {} of {} comparisons pass; {}",
+                all.count() - failed,
+                s.comparisons.len() + s.verification.len(),
+                opts.dir.join("index.html").display()
+            );
+            if failed > 0 {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
     }
 }

@@ -19,20 +19,36 @@ pub struct ReproduceOptions {
     pub shard: Option<(usize, usize)>,
     /// Write VTU frames.
     pub frames: bool,
+    /// Folder of the verification cases, run into `<out>/verification/<case name>/`
+    /// (None: skip them).
+    pub verification: Option<PathBuf>,
+    /// Level of the verification cases.
+    pub verification_level: Level,
 }
 
 /// One case's outcome: (case name, Ok(metrics line) or Err(message)).
 pub type CaseOutcome = (String, Result<String, String>);
 
 /// The case files `opts` selects, in name order.
-pub fn select(opts: &ReproduceOptions) -> Result<Vec<PathBuf>, String> {
-    let dir = std::fs::read_dir(&opts.cases)
-        .map_err(|e| format!("{}: cannot list cases: {e}", opts.cases.display()))?;
-    let mut files: Vec<PathBuf> = dir
+/// The case files of a folder, in name order.
+fn list(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("{}: cannot list cases: {e}", dir.display()))?;
+    let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
+    Ok(files)
+}
+
+/// The case files `opts` selects: the paper cases in name order, then the verification
+/// cases; `--only` and `--shard` apply to the whole list.
+pub fn select(opts: &ReproduceOptions) -> Result<Vec<PathBuf>, String> {
+    let mut files = list(&opts.cases)?;
+    if let Some(v) = &opts.verification {
+        files.extend(list(v)?);
+    }
     if let Some(only) = &opts.only {
         for name in only {
             if !files.iter().any(|f| stem(f) == *name) {
@@ -68,14 +84,23 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
     let mut outcomes = Vec::new();
     for (i, file) in files.iter().enumerate() {
         let name = stem(file);
-        eprintln!("[{}/{}] {name} ({})", i + 1, files.len(), opts.level);
+        let verify = opts
+            .verification
+            .as_ref()
+            .is_some_and(|v| file.starts_with(v));
+        let (level, out) = if verify {
+            (opts.verification_level, opts.out.join("verification"))
+        } else {
+            (opts.level, opts.out.clone())
+        };
+        eprintln!("[{}/{}] {name} ({level})", i + 1, files.len());
         let result = load_case(file)
             .map_err(|e| e.to_string())
             .and_then(|case| {
                 let ro = RunOptions {
-                    level: opts.level,
-                    out: opts.out.join(&case.name),
-                    frames: opts.frames,
+                    level,
+                    out: out.join(&case.name),
+                    frames: opts.frames && !verify,
                     progress: Some(Progress::new(&case.name)),
                 };
                 run(&case, &ro).map_err(|e| e.to_string())

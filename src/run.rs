@@ -352,6 +352,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         (solver.boundary.len() - substrate_count) as f64,
     );
     metrics.insert("steps".into(), solver.steps() as f64);
+    metrics.insert("particle_radius".into(), solver.params().particle_radius);
     metrics.insert("sim_time".into(), solver.time());
     metrics.insert("max_density_error".into(), max_density_error);
     metrics.insert("pressure_iterations_mean".into(), run_stats.mean_pressure());
@@ -423,11 +424,13 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             metrics.insert("sphericity".into(), analysis::sphericity(&solver));
         }
         Some(Analysis::Spread { .. }) => {
-            if let Some(tracker) = &spread {
+            if let Some(tracker) = &mut spread {
                 tracker.finish(&solver, &mut metrics);
+                tracker.snapshot_end(&solver);
                 if !tracker.profiles.is_empty() {
                     write_profiles(&opts.out.join("profiles.csv"), &tracker.profiles)?;
                 }
+                write_snapshots(&opts.out.join("snapshots.csv"), &tracker.snapshots)?;
             }
         }
         Some(Analysis::OscillatingDroplet {}) => {
@@ -710,6 +713,19 @@ fn write_profiles(path: &Path, rows: &[[f64; 4]]) -> Result<(), RunError> {
     let mut text = String::from("t,z,temperature,particles\n");
     for r in rows {
         text.push_str(&format!("{:e},{:e},{:e},{}\n", r[0], r[1], r[2], r[3]));
+    }
+    write_atomic(path, text.as_bytes()).map_err(|e| RunError::io(path, e))
+}
+
+/// `snapshots.csv`: t [s], x, y, z [m], temperature [K], kind (0 splat, 1 other deposit,
+/// 2 in flight, 3 substrate section) of the particles at the profile times and the end.
+fn write_snapshots(path: &Path, rows: &[[f64; 6]]) -> Result<(), RunError> {
+    let mut text = String::from("t,x,y,z,temperature,kind\n");
+    for r in rows {
+        text.push_str(&format!(
+            "{:e},{:e},{:e},{:e},{:.1},{}\n",
+            r[0], r[1], r[2], r[3], r[4], r[5]
+        ));
     }
     write_atomic(path, text.as_bytes()).map_err(|e| RunError::io(path, e))
 }

@@ -560,6 +560,7 @@ fn held_height_field_wall_conducts_like_a_plane() {
 
 /// Issue 5: `splat reproduce --level smoke` runs every paper case to its end time, each
 /// into its own folder, with the metrics the report needs; `--only` and `--shard` select.
+/// Issue 6: it runs the verification cases too and writes the report (checked below).
 #[test]
 fn reproduce_runs_every_paper_case_at_smoke() {
     let out = scratch("reproduce");
@@ -568,7 +569,12 @@ fn reproduce_runs_every_paper_case_at_smoke() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 0: every comparison passes, 1: one fails (3 would be a case that did not run).
+    assert!(
+        matches!(o.status.code(), Some(0 | 1)),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let stdout = String::from_utf8_lossy(&o.stdout);
     let cases: Vec<String> = std::fs::read_dir("cases/paper")
         .unwrap()
@@ -618,6 +624,7 @@ fn reproduce_runs_every_paper_case_at_smoke() {
             assert!(ti > 500.0 && ti < 2500.0, "{name}: interface {ti}");
         }
     }
+    report_compares_every_entry(&out, &o);
     let list = |args: &[&str]| {
         let o = splat()
             .args(["reproduce", "--level", "smoke", "--no-frames", "--out"])
@@ -842,4 +849,94 @@ height_map = "{map}"
             assert!(err.contains(part), "{name}: {part:?} not in {err}");
         }
     }
+}
+
+/// Issue 6: the report of a smoke reproduction compares every entry of
+/// `reference/paper.toml`, gives every comparison the fields `summary.json` promises, runs
+/// the verification cases against `reference/analytic.toml`, exits 1 exactly when a
+/// comparison fails, writes a self-contained HTML page with its figures, and its Markdown
+/// tables (2 significant digits) match the stored snapshot.
+fn report_compares_every_entry(out: &Path, o: &std::process::Output) {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let paper: toml::Table =
+        toml::from_str(&std::fs::read_to_string("reference/paper.toml").unwrap()).unwrap();
+    let entries = paper["entry"].as_array().unwrap();
+    let comps = summary["comparisons"].as_array().unwrap();
+    assert_eq!(comps.len(), entries.len());
+    for (e, c) in entries.iter().zip(comps) {
+        assert_eq!(e["case"].as_str(), c["case"].as_str());
+        assert_eq!(e["metric"].as_str(), c["metric"].as_str());
+        for k in ["case", "metric", "value", "reference", "tolerance", "kind", "pass"] {
+            assert!(c.get(k).is_some(), "{k} missing in {c}");
+        }
+    }
+    let verification = summary["verification"].as_array().unwrap();
+    let analytic: toml::Table =
+        toml::from_str(&std::fs::read_to_string("reference/analytic.toml").unwrap()).unwrap();
+    assert_eq!(verification.len(), analytic["verification"].as_array().unwrap().len());
+    let failed = comps
+        .iter()
+        .chain(verification)
+        .any(|c| c["pass"].as_bool() == Some(false));
+    assert_eq!(o.status.code(), Some(if failed { 1 } else { 0 }));
+    assert_eq!(summary["pass"].as_bool(), Some(!failed));
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("data:image/png;base64,"), "figures embedded");
+    for f in summary["figures"].as_array().unwrap() {
+        let f = f.as_str().unwrap();
+        assert!(out.join(f).exists() && out.join(f).with_extension("svg").exists(), "{f}");
+    }
+    assert!(out.join("figures/spread_factor.png").exists());
+    assert!(out.join("index.md").exists());
+    // `splat report DIR` re-renders the same summary without running anything.
+    let again = splat().arg("report").arg(out).output().unwrap();
+    assert_eq!(again.status.code(), o.status.code());
+    let s2: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s2["comparisons"], summary["comparisons"]);
+    // The tables, rounded, against the stored snapshot.
+    let opts = splat::report::ReportOptions {
+        dir: out.to_path_buf(),
+        cases: "cases/paper".into(),
+        reference: "reference".into(),
+    };
+    let s = splat::report::render(&opts).unwrap();
+    let paper: splat::report::reference::Paper =
+        splat::report::reference::load(Path::new("reference/paper.toml")).unwrap();
+    insta::assert_snapshot!(
+        "smoke_report_tables",
+        splat::report::write::tables(&s, &paper, 2)
+    );
+}
+
+/// Issue 6: two shards into one folder, then `splat report`, give the same comparisons as
+/// one unsharded run.
+#[test]
+fn shards_merge_into_the_same_report() {
+    let sel = "flat_wall,grit_wall,cube_to_sphere,contact_temperature";
+    let run = |dir: &Path, shard: Option<&str>| {
+        let mut c = splat();
+        c.args(["reproduce", "--level", "smoke", "--no-frames", "--only", sel, "--out"])
+            .arg(dir);
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (one, two) = (scratch("unsharded"), scratch("sharded"));
+    run(&one, None);
+    run(&two, Some("1/2"));
+    run(&two, Some("2/2"));
+    let o = splat().arg("report").arg(&two).output().unwrap();
+    assert!(o.status.code().is_some_and(|c| c <= 1));
+    let read = |d: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let (a, b) = (read(&one), read(&two));
+    for k in ["comparisons", "estimates", "verification", "figures", "pass"] {
+        assert_eq!(a[k], b[k], "{k}");
+    }
+    assert!(b["verification"].as_array().unwrap().len() >= 2);
 }

@@ -30,6 +30,11 @@ pub struct SpreadTracker {
     pub profiles: Vec<[f64; 4]>,
     /// The build-up's region (x, y lower and upper corners), when the case has streams.
     region: Option<([f64; 2], [f64; 2])>,
+    /// Rows (t, x, y, z, temperature, kind) of the particle snapshots for the report's
+    /// maps and sections, at the profile times and at the end: kind 0 splat, 1 other
+    /// deposited droplet particles, 2 droplet particles in flight, 3 substrate particles
+    /// within one spacing of the section plane through the splat centre.
+    pub snapshots: Vec<[f64; 6]>,
 }
 
 impl SpreadTracker {
@@ -51,6 +56,7 @@ impl SpreadTracker {
                 .streams
                 .first()
                 .map(|st| (st.region_min, st.region_max)),
+            snapshots: Vec::new(),
         }
     }
 
@@ -93,22 +99,45 @@ impl SpreadTracker {
         {
             self.profile_times.remove(0);
             self.take_profile(solver, &sp, t);
+            self.take_snapshot(solver, &sp, t);
         }
         [xi, xd]
+    }
+
+    /// Records the droplet particles and the substrate's section (see `snapshots`).
+    pub fn take_snapshot(&mut self, solver: &Solver, sp: &splat::Splat, t: f64) {
+        let p = &solver.particles;
+        let (members, _) = self.deposit(solver);
+        let mut kind = vec![2.0; p.len()];
+        for &i in &members {
+            kind[i] = 1.0;
+        }
+        for &i in &sp.members {
+            kind[i] = 0.0;
+        }
+        for i in 0..p.len() {
+            if p.phase[i] != Phase::Escaped {
+                let x = p.x[i];
+                self.snapshots.push([t, x.x, x.y, x.z, p.temperature[i], kind[i]]);
+            }
+        }
+        let yc = centroid(&sp.footprint).map_or(0.0, |c| c.1);
+        if let Some(sub) = &solver.substrate {
+            let bx = solver.boundary.x();
+            for (k, x) in bx.iter().enumerate().take(sub.substrate.len()) {
+                if sub.conducts(k) && (x.y - yc).abs() < 0.5 * self.s {
+                    self.snapshots.push([t, x.x, x.y, x.z, sub.temperature[k], 3.0]);
+                }
+            }
+        }
     }
 
     /// Mean temperature in layers of one spacing along the vertical axis through the
     /// footprint's centroid, over droplet and substrate particles within one spacing of it.
     fn take_profile(&mut self, solver: &Solver, sp: &splat::Splat, t: f64) {
-        let cells = &sp.footprint.cells;
-        if cells.is_empty() {
+        let Some((cx, cy)) = centroid(&sp.footprint) else {
             return;
-        }
-        let c = sp.footprint.cell;
-        let (cx, cy) = cells.iter().fold((0.0, 0.0), |(a, b), &(i, j)| {
-            (a + (i as f64 + 0.5) * c, b + (j as f64 + 0.5) * c)
-        });
-        let (cx, cy) = (cx / cells.len() as f64, cy / cells.len() as f64);
+        };
         let near = |x: &Vec3| (x.x - cx).powi(2) + (x.y - cy).powi(2) < self.s * self.s;
         let mut bins: BTreeMap<i64, (f64, usize)> = BTreeMap::new();
         let mut add = |x: &Vec3, temp: f64| {
@@ -136,6 +165,16 @@ impl SpreadTracker {
             self.profiles
                 .push([t, (k as f64 + 0.5) * self.s, sum / n as f64, n as f64]);
         }
+    }
+
+    /// Records the final snapshot (once).
+    pub fn snapshot_end(&mut self, solver: &Solver) {
+        let t = solver.time();
+        if self.snapshots.last().is_some_and(|r| r[0] >= t) {
+            return;
+        }
+        let sp = self.splat(solver);
+        self.take_snapshot(solver, &sp, t);
     }
 
     /// The end-of-run metrics.
@@ -203,6 +242,19 @@ impl SpreadTracker {
             put("coating_coverage", c.coverage);
         }
     }
+}
+
+/// Centroid (x, y) of a footprint's cells [m].
+fn centroid(fp: &footprint::Footprint) -> Option<(f64, f64)> {
+    if fp.cells.is_empty() {
+        return None;
+    }
+    let c = fp.cell;
+    let (sx, sy) = fp.cells.iter().fold((0.0, 0.0), |(a, b), &(i, j)| {
+        (a + (i as f64 + 0.5) * c, b + (j as f64 + 0.5) * c)
+    });
+    let n = fp.cells.len() as f64;
+    Some((sx / n, sy / n))
 }
 
 /// Mass-weighted mean temperature of the droplet particles still in the domain [K].

@@ -1,0 +1,163 @@
+//! Reproduction reports (issue 6): every statement of the seed beside splat's value, with
+//! tolerance and verdict, the analytic estimates, the verification cases, and figures.
+//! `render(DIR)` reads only what the runs left in DIR, so `splat report DIR` re-renders and
+//! merges shards without re-running.
+
+pub mod figures;
+pub mod reference;
+pub mod write;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use reference::{Analytic, Comparison, Paper};
+use serde::Serialize;
+
+/// Where a report's inputs live.
+#[derive(Clone, Debug)]
+pub struct ReportOptions {
+    /// The reproduction folder (case folders, `verification/`).
+    pub dir: PathBuf,
+    /// Folder of the paper case files (for paper-level particle counts).
+    pub cases: PathBuf,
+    /// Folder holding `paper.toml` and `analytic.toml`.
+    pub reference: PathBuf,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// splat's commit and the machine the report was rendered on.
+    pub commit: String,
+    pub machine: String,
+    /// Levels of the runs found (from their metrics), by case.
+    pub levels: BTreeMap<String, String>,
+    /// Seed statements against splat.
+    pub comparisons: Vec<Comparison>,
+    /// Analytic estimates beside splat (no verdict).
+    pub estimates: Vec<Comparison>,
+    /// Verification cases against their analytic criteria.
+    pub verification: Vec<Comparison>,
+    /// Figures written, relative to DIR.
+    pub figures: Vec<String>,
+    /// Whether every comparison and verification passed.
+    pub pass: bool,
+}
+
+/// metrics.json of every run folder below `dir` (one level), by case name.
+fn runs(dir: &Path) -> BTreeMap<String, BTreeMap<String, f64>> {
+    let mut out = BTreeMap::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.sort();
+    for p in paths {
+        let Ok(text) = std::fs::read_to_string(p.join("metrics.json")) else {
+            continue;
+        };
+        let Ok(v) = serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&text) else {
+            continue;
+        };
+        let m = v.into_iter().filter_map(|(k, v)| v.as_f64().map(|x| (k, x))).collect();
+        if let Some(name) = p.file_name().map(|n| n.to_string_lossy().into_owned()) {
+            out.insert(name, m);
+        }
+    }
+    out
+}
+
+/// The commit (from `git`, else `SPLAT_COMMIT`, else "unknown").
+fn commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .or_else(|| std::env::var("SPLAT_COMMIT").ok())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The machine: host name, OS and logical CPUs.
+fn machine() -> String {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "unknown host".into());
+    let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{host}, {} {}, {cpus} logical CPUs", std::env::consts::OS, std::env::consts::ARCH)
+}
+
+/// Renders `index.md`, `index.html`, `summary.json` and `figures/` into `opts.dir`.
+pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
+    let paper: Paper = reference::load(&opts.reference.join("paper.toml"))?;
+    let analytic: Analytic = reference::load(&opts.reference.join("analytic.toml"))?;
+    let cases = runs(&opts.dir);
+    let verification = runs(&opts.dir.join("verification"));
+    let mut counts: BTreeMap<String, Option<crate::scene::CheckReport>> = BTreeMap::new();
+    let mut paper_count = |case: &str, metric: &str| -> Option<f64> {
+        let r = counts.entry(case.to_string()).or_insert_with(|| {
+            let c = crate::case::load_case(&opts.cases.join(format!("{case}.toml"))).ok()?;
+            crate::scene::check(&c, crate::case::Level::Paper).ok()
+        });
+        let r = r.as_ref()?;
+        match metric {
+            "particles" => Some(r.particles as f64),
+            "fluid_particles" => Some(r.fluid_particles as f64),
+            "substrate_particles" => Some(r.substrate_particles as f64),
+            _ => None,
+        }
+    };
+    // Paper-level counts first (they need the case files), then the lookups.
+    let mut paper_counts: BTreeMap<(String, String), Option<f64>> = BTreeMap::new();
+    for e in paper.entry.iter().filter(|e| e.level.as_deref() == Some("paper")) {
+        let v = paper_count(&e.case, &e.metric);
+        paper_counts.insert((e.case.clone(), e.metric.clone()), v);
+    }
+    let get = |case: &str, metric: &str, level: Option<&str>| -> Option<f64> {
+        match level {
+            Some("paper") => paper_counts
+                .get(&(case.to_string(), metric.to_string()))
+                .copied()
+                .flatten(),
+            _ => cases.get(case).and_then(|m| m.get(metric)).copied(),
+        }
+    };
+    let get_v = |case: &str, metric: &str, _: Option<&str>| -> Option<f64> {
+        verification.get(case).and_then(|m| m.get(metric)).copied()
+    };
+    let get_any = |case: &str, metric: &str, level: Option<&str>| -> Option<f64> {
+        get(case, metric, level).or_else(|| get_v(case, metric, level))
+    };
+    let comparisons = reference::compare_paper(&paper, &get);
+    let estimates = reference::compare_estimates(&analytic, &get_any);
+    let verif: Vec<Comparison> = reference::compare_verification(&analytic, &get_v)
+        .into_iter()
+        .filter(|c| verification.contains_key(&c.case))
+        .collect();
+    let figures = write::figures(&opts.dir, &cases, &verification)?;
+    let levels = cases
+        .iter()
+        .chain(verification.iter())
+        .map(|(k, m)| {
+            let r = m.get("particle_radius").copied().unwrap_or(f64::NAN);
+            (k.clone(), format!("r = {r:e} m"))
+        })
+        .collect();
+    let pass = comparisons
+        .iter()
+        .chain(&verif)
+        .all(|c| c.pass != Some(false));
+    let summary = Summary {
+        commit: commit(),
+        machine: machine(),
+        levels,
+        comparisons,
+        estimates,
+        verification: verif,
+        figures,
+        pass,
+    };
+    write::documents(&opts.dir, &summary, &paper)?;
+    Ok(summary)
+}

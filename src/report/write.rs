@@ -1,0 +1,423 @@
+//! Writing the report: figures from the runs' files, then `summary.json`, `index.md` and a
+//! self-contained `index.html` (figures embedded).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::Summary;
+use super::figures::{LineChart, Map, line_chart, map};
+use super::reference::{Comparison, Kind, Paper};
+use crate::io::atomic::write_atomic;
+
+type Runs = BTreeMap<String, BTreeMap<String, f64>>;
+
+/// Columns `cols` of a CSV file with a header, as rows of f64 (rows with a non-number
+/// skipped).
+fn read_csv(path: &Path, cols: &[&str]) -> Vec<Vec<f64>> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    let mut lines = text.lines();
+    let Some(header) = lines.next() else {
+        return Vec::new();
+    };
+    let names: Vec<&str> = header.split(',').collect();
+    let Some(idx) = cols
+        .iter()
+        .map(|c| names.iter().position(|n| n == c))
+        .collect::<Option<Vec<usize>>>()
+    else {
+        return Vec::new();
+    };
+    lines
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            idx.iter()
+                .map(|&i| f.get(i).and_then(|v| v.parse::<f64>().ok()))
+                .collect()
+        })
+        .collect()
+}
+
+/// Whether a case is a single-droplet impact (not the build-up).
+fn single(m: &BTreeMap<String, f64>) -> bool {
+    m.contains_key("spread_factor") && !m.contains_key("coating_porosity")
+}
+
+/// The figures; returns their paths relative to `dir` (PNG; an SVG lies beside each).
+pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<String>, String> {
+    let fig = dir.join("figures");
+    std::fs::create_dir_all(&fig).map_err(|e| format!("{}: {e}", fig.display()))?;
+    let mut out = Vec::new();
+    // Spread factor against time, all single-droplet cases, the seed's final values marked.
+    let lines: Vec<(String, Vec<(f64, f64)>)> = cases
+        .iter()
+        .filter(|(_, m)| single(m))
+        .map(|(name, _)| {
+            let rows = read_csv(&dir.join(name).join("series.csv"), &["t", "spread_factor"]);
+            (name.clone(), rows.iter().map(|r| (r[0] * 1e6, r[1])).collect())
+        })
+        .filter(|(_, l): &(String, Vec<(f64, f64)>)| !l.is_empty())
+        .collect();
+    if !lines.is_empty() {
+        let c = LineChart {
+            title: "Spread factor of the deposited splat (Figs. 3, 5)",
+            x_label: "t [us]",
+            y_label: "spread factor D/d0 [-]",
+            lines,
+            marks: vec![
+                ("seed, 300 K substrate: 2.09".into(), 2.09),
+                ("seed, 900 K substrate: 2.18".into(), 2.18),
+            ],
+            log: false,
+        };
+        line_chart(&fig.join("spread_factor"), &c)?;
+        out.push("figures/spread_factor.png".into());
+    }
+    // Temperature profiles through the splat centre (Figs. 4, 6).
+    let profiles: Vec<(String, Vec<(f64, f64)>)> = cases
+        .keys()
+        .filter_map(|name| {
+            let rows = read_csv(&dir.join(name).join("profiles.csv"), &["t", "z", "temperature"]);
+            let t0 = rows.first()?[0];
+            let l: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r[0] == t0)
+                .map(|r| (r[1] * 1e6, r[2]))
+                .collect();
+            (l.len() > 1).then(|| (format!("{name} at {:.2} us", t0 * 1e6), l))
+        })
+        .collect();
+    if !profiles.is_empty() {
+        let c = LineChart {
+            title: "Temperature along the vertical axis through the splat centre",
+            x_label: "z [um]",
+            y_label: "T [K]",
+            lines: profiles,
+            marks: Vec::new(),
+            log: false,
+        };
+        line_chart(&fig.join("profiles"), &c)?;
+        out.push("figures/profiles.png".into());
+    }
+    // Top views and sections from the snapshots (Figs. 3 to 7).
+    for (name, m) in cases {
+        let rows = read_csv(
+            &dir.join(name).join("snapshots.csv"),
+            &["t", "x", "y", "z", "temperature", "kind"],
+        );
+        if rows.is_empty() {
+            continue;
+        }
+        let s = 2.0 * m.get("particle_radius").copied().unwrap_or(1e-6);
+        let mut times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+        times.dedup();
+        for (k, &t) in times.iter().enumerate() {
+            let at: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] == t).collect();
+            let tag = format!("{:.0}ns", t * 1e9);
+            let top = Map {
+                title: &format!("{name}: top view at {:.2} us (deposited droplet)", t * 1e6),
+                a_label: "x",
+                b_label: "y",
+                points: at
+                    .iter()
+                    .filter(|r| r[5] <= 1.0)
+                    .map(|r| (r[1], r[2], r[4]))
+                    .collect(),
+                marked: Vec::new(),
+                t_range: (300.0, 2500.0),
+            };
+            map(&fig.join(format!("{name}_top_{tag}")), &top)?;
+            out.push(format!("figures/{name}_top_{tag}.png"));
+            if k > 0 {
+                continue; // one section, at the first snapshot time
+            }
+            let splat: Vec<&&Vec<f64>> = at.iter().filter(|r| r[5] == 0.0).collect();
+            let yc = if splat.is_empty() {
+                0.0
+            } else {
+                splat.iter().map(|r| r[2]).sum::<f64>() / splat.len() as f64
+            };
+            let sec = Map {
+                title: &format!("{name}: vertical section y = {:.1} um at {:.2} us", yc * 1e6, t * 1e6),
+                a_label: "x",
+                b_label: "z",
+                points: at
+                    .iter()
+                    .filter(|r| r[5] == 3.0 || (r[5] <= 1.0 && (r[2] - yc).abs() < 0.5 * s))
+                    .map(|r| (r[1], r[3], r[4]))
+                    .collect(),
+                marked: Vec::new(),
+                t_range: (300.0, 2500.0),
+            };
+            map(&fig.join(format!("{name}_section_{tag}")), &sec)?;
+            out.push(format!("figures/{name}_section_{tag}.png"));
+        }
+    }
+    // Convergence of the verification cases that study their own.
+    let conv: Vec<(String, Vec<(f64, f64)>)> = [
+        ("poiseuille", vec![("poiseuille_error", 1.0), ("poiseuille_error_coarse", 2.0)]),
+        (
+            "conduction_1d",
+            vec![("conduction_error", 1.0), ("conduction_error_2r", 2.0), ("conduction_error_4r", 4.0)],
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(case, pts)| {
+        let m = verification.get(case)?;
+        let r = m.get("particle_radius")?;
+        let l: Vec<(f64, f64)> = pts.iter().filter_map(|(k, f)| Some((r * f, *m.get(*k)?))).collect();
+        (l.len() > 1).then(|| (case.to_string(), l))
+    })
+    .collect();
+    if !conv.is_empty() {
+        let c = LineChart {
+            title: "Verification: error against particle radius",
+            x_label: "r [m]",
+            y_label: "relative L2 error [-]",
+            lines: conv,
+            marks: Vec::new(),
+            log: true,
+        };
+        line_chart(&fig.join("convergence"), &c)?;
+        out.push("figures/convergence.png".into());
+    }
+    Ok(out)
+}
+
+/// A number with `sig` significant digits (>= 1).
+pub fn num_sig(v: f64, sig: usize) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    let sig = sig.max(1) as i32;
+    if (1e-3..1e5).contains(&a) {
+        let e = a.log10().floor() as i32;
+        let digits = (sig - 1 - e).max(0) as usize;
+        let step = 10f64.powi(e - sig + 1);
+        let r = if step > 1.0 { (v / step).round() * step } else { v };
+        format!("{r:.digits$}")
+    } else {
+        format!("{v:.*e}", (sig - 1) as usize)
+    }
+}
+
+fn verdict(c: &Comparison) -> &'static str {
+    match c.pass {
+        Some(true) => "pass",
+        Some(false) => "FAIL",
+        None => "-",
+    }
+}
+
+fn kind(c: &Comparison, sig: usize) -> String {
+    let k = match c.kind {
+        Kind::Equal => format!("= ± {} %", num_sig(100.0 * c.tolerance, sig)),
+        Kind::GreaterThan => ">".into(),
+        Kind::LessThan => "<".into(),
+        Kind::Estimate => "estimate".into(),
+    };
+    match &c.than_case {
+        Some(o) => format!("{k} {o}"),
+        None => k,
+    }
+}
+
+/// The report in Markdown, numbers to 4 significant digits.
+pub fn markdown(s: &Summary, paper: &Paper) -> String {
+    let mut md = String::new();
+    md.push_str("# splat reproduction of Bobzin et al. 2023\n\n");
+    md.push_str(&format!(
+        "Commit `{}`, rendered on {}. Overall: **{}**.\n\n",
+        s.commit,
+        s.machine,
+        if s.pass { "every comparison passes" } else { "some comparisons fail" }
+    ));
+    md.push_str(&tables(s, paper, 4));
+    md
+}
+
+/// The report's tables with numbers to `sig` significant digits (the snapshot tests take
+/// them at 2).
+pub fn tables(s: &Summary, paper: &Paper, sig: usize) -> String {
+    let num = |v: f64| num_sig(v, sig);
+    let opt = |v: Option<f64>| v.map_or("missing".into(), num);
+    let kind = |c: &Comparison| kind(c, sig);
+    let mut md = String::new();
+    md.push_str("## The seed's statements against splat\n\n");
+    md.push_str("| case | metric | seed | splat | comparison | verdict | unit | where in the seed |\n|---|---|---|---|---|---|---|---|\n");
+    for c in &s.comparisons {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            c.case,
+            c.metric,
+            opt(c.reference),
+            opt(c.value),
+            kind(c),
+            verdict(c),
+            c.unit,
+            c.source
+        ));
+    }
+    md.push_str("\n## Analytic estimates (no verdict)\n\n| case | metric | estimate | splat | unit | source |\n|---|---|---|---|---|---|\n");
+    for c in &s.estimates {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            c.case,
+            c.metric,
+            opt(c.reference),
+            opt(c.value),
+            c.unit,
+            c.source
+        ));
+    }
+    md.push_str("\n## Verification against analytic solutions\n\n");
+    if s.verification.is_empty() {
+        md.push_str("No verification runs in this folder.\n");
+    } else {
+        md.push_str("| case | metric | splat | criterion | verdict | against |\n|---|---|---|---|---|---|\n");
+        for c in &s.verification {
+            md.push_str(&format!(
+                "| {} | {} | {} | {} {} | {} | {} |\n",
+                c.case,
+                c.metric,
+                opt(c.value),
+                kind(c),
+                opt(c.reference),
+                verdict(c),
+                c.source
+            ));
+        }
+    }
+    md.push_str("\n## Tolerances\n\n| name | relative | reason |\n|---|---|---|\n");
+    for (k, t) in &paper.tolerances {
+        md.push_str(&format!("| {k} | {} | {} |\n", num(t.relative), t.reason));
+    }
+    md.push_str("\n## Runs\n\n| case | resolution |\n|---|---|\n");
+    for (k, v) in &s.levels {
+        md.push_str(&format!("| {k} | {v} |\n"));
+    }
+    md
+}
+
+/// Base64 (RFC 4648) of bytes.
+fn base64(b: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(b.len().div_ceil(3) * 4);
+    for c in b.chunks(3) {
+        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// Markdown tables to HTML (the subset `markdown` writes: headings, paragraphs, tables).
+fn html(md: &str, dir: &Path, figures: &[String]) -> String {
+    let mut h = String::from(
+        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>splat reproduction</title>\
+         <style>body{font-family:sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}\
+         td,th{border:1px solid #999;padding:3px 6px;font-size:13px}img{max-width:100%}</style></head><body>\n",
+    );
+    let mut in_table = false;
+    for line in md.lines() {
+        if let Some(t) = line.strip_prefix("# ") {
+            h.push_str(&format!("<h1>{}</h1>\n", html_escape(t)));
+        } else if let Some(t) = line.strip_prefix("## ") {
+            if in_table {
+                h.push_str("</table>\n");
+                in_table = false;
+            }
+            h.push_str(&format!("<h2>{}</h2>\n", html_escape(t)));
+        } else if line.starts_with('|') {
+            if line.starts_with("|---") {
+                continue;
+            }
+            let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+            let tag = if in_table { "td" } else { "th" };
+            if !in_table {
+                h.push_str("<table>\n");
+                in_table = true;
+            }
+            h.push_str("<tr>");
+            for c in cells {
+                let style = match c {
+                    "FAIL" => " style=\"background:#fbb\"",
+                    "pass" => " style=\"background:#bfb\"",
+                    _ => "",
+                };
+                h.push_str(&format!("<{tag}{style}>{}</{tag}>", html_escape(c)));
+            }
+            h.push_str("</tr>\n");
+        } else {
+            if in_table {
+                h.push_str("</table>\n");
+                in_table = false;
+            }
+            if !line.is_empty() {
+                h.push_str(&format!("<p>{}</p>\n", html_escape(line)));
+            }
+        }
+    }
+    if in_table {
+        h.push_str("</table>\n");
+    }
+    h.push_str("<h2>Figures</h2>\n");
+    for f in figures {
+        if let Ok(bytes) = std::fs::read(dir.join(f)) {
+            h.push_str(&format!(
+                "<figure><img src=\"data:image/png;base64,{}\" alt=\"{f}\"><figcaption>{f}</figcaption></figure>\n",
+                base64(&bytes)
+            ));
+        }
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// Writes `summary.json`, `index.md` and `index.html` into `dir`.
+pub fn documents(dir: &Path, s: &Summary, paper: &Paper) -> Result<(), String> {
+    let io = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+    let json = serde_json::to_string_pretty(s).map_err(|e| e.to_string())?;
+    let p = dir.join("summary.json");
+    write_atomic(&p, json.as_bytes()).map_err(|e| io(&p, e))?;
+    let mut md = markdown(s, paper);
+    md.push_str("\n## Figures\n\n");
+    for f in &s.figures {
+        md.push_str(&format!("![{f}]({f}) (SVG beside it)\n\n"));
+    }
+    let p = dir.join("index.md");
+    write_atomic(&p, md.as_bytes()).map_err(|e| io(&p, e))?;
+    let p = dir.join("index.html");
+    write_atomic(&p, html(&markdown(s, paper), dir, &s.figures).as_bytes()).map_err(|e| io(&p, e))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_and_numbers() {
+        assert_eq!(base64(b"Man"), "TWFu");
+        assert_eq!(base64(b"Ma"), "TWE=");
+        assert_eq!(base64(b"M"), "TQ==");
+        assert_eq!(num_sig(2.0912, 4), "2.091");
+        assert_eq!(num_sig(1100.04, 4), "1100");
+        assert_eq!(num_sig(9.4e-5, 4), "9.400e-5");
+        assert_eq!(num_sig(0.0, 4), "0");
+        assert_eq!(num_sig(2.0912, 2), "2.1");
+        assert_eq!(num_sig(1371.3, 2), "1400");
+        assert_eq!(num_sig(0.0076, 2), "0.0076");
+    }
+}
