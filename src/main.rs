@@ -35,6 +35,9 @@ enum Command {
         /// Skip the VTU frames.
         #[arg(long)]
         no_frames: bool,
+        /// Replace the outputs of an earlier run in the output directory.
+        #[arg(long)]
+        force: bool,
     },
     /// Run every case in cases/paper/, each into DIR/<case name>/.
     Reproduce {
@@ -170,6 +173,7 @@ fn main() -> ExitCode {
             out,
             threads,
             no_frames,
+            force,
         } => with_threads(threads, || {
             let case = match load_case(&case) {
                 Ok(c) => c,
@@ -187,6 +191,7 @@ fn main() -> ExitCode {
                     out: out.clone(),
                     frames: !no_frames,
                     progress: None,
+                    force,
                 },
             ) {
                 Ok(s) => {
@@ -260,11 +265,7 @@ fn main() -> ExitCode {
                         reference,
                     };
                     let code = report_exit(&ro);
-                    if failed > 0 {
-                        ExitCode::from(3)
-                    } else {
-                        code
-                    }
+                    if failed > 0 { ExitCode::from(3) } else { code }
                 }
             }
         }),

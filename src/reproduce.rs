@@ -102,6 +102,8 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
                     out: out.join(&case.name),
                     frames: opts.frames && !verify,
                     progress: Some(Progress::new(&case.name)),
+                    // The suite replaces its own case folders.
+                    force: true,
                 };
                 run(&case, &ro).map_err(|e| e.to_string())
             })

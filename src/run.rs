@@ -22,6 +22,52 @@ pub struct RunOptions {
     pub frames: bool,
     /// Report progress on stderr (`splat reproduce`).
     pub progress: Option<Progress>,
+    /// Replace the outputs of an earlier run in `out` (else such a folder is refused).
+    pub force: bool,
+}
+
+/// The files and folders a run writes into its output folder.
+const OUTPUTS: [&str; 10] = [
+    "metrics.json",
+    "series.csv",
+    "profiles.csv",
+    "snapshots.csv",
+    "voids.csv",
+    "boundary.vtu",
+    "frames.pvd",
+    "substrate.pvd",
+    "frames",
+    "substrate",
+];
+
+/// Refuses a folder holding another run's outputs unless `force`, in which case they are
+/// removed first (so no stale frame of a longer run survives).
+fn prepare_out(out: &Path, force: bool) -> Result<(), RunError> {
+    let present: Vec<&str> = OUTPUTS
+        .iter()
+        .copied()
+        .filter(|f| out.join(f).exists())
+        .collect();
+    if present.is_empty() {
+        return Ok(());
+    }
+    if !force {
+        return Err(RunError::Setup(format!(
+            "{}: holds the outputs of another run ({}); pass --force to replace them",
+            out.display(),
+            present.join(", ")
+        )));
+    }
+    for f in present {
+        let p = out.join(f);
+        let r = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+        r.map_err(|e| RunError::io(&p, e))?;
+    }
+    Ok(())
 }
 
 /// Progress reporting of a run: a bar redrawn in place on a terminal, else a plain line
@@ -101,6 +147,7 @@ impl Series {
 pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let wall = Instant::now();
     let mut solver = crate::scene::build(case, opts.level)?;
+    prepare_out(&opts.out, opts.force)?;
     let frames_dir = opts.out.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| RunError::io(&frames_dir, e))?;
     write_boundary(&solver, &opts.out.join("boundary.vtu"))?;
@@ -431,6 +478,14 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     write_profiles(&opts.out.join("profiles.csv"), &tracker.profiles)?;
                 }
                 write_snapshots(&opts.out.join("snapshots.csv"), &tracker.snapshots)?;
+                if !tracker.voids.is_empty() {
+                    let mut text = String::from("x,y,z\n");
+                    for v in &tracker.voids {
+                        text.push_str(&format!("{:e},{:e},{:e}\n", v[0], v[1], v[2]));
+                    }
+                    let path = opts.out.join("voids.csv");
+                    write_atomic(&path, text.as_bytes()).map_err(|e| RunError::io(&path, e))?;
+                }
             }
         }
         Some(Analysis::OscillatingDroplet {}) => {

@@ -867,14 +867,25 @@ fn report_compares_every_entry(out: &Path, o: &std::process::Output) {
     for (e, c) in entries.iter().zip(comps) {
         assert_eq!(e["case"].as_str(), c["case"].as_str());
         assert_eq!(e["metric"].as_str(), c["metric"].as_str());
-        for k in ["case", "metric", "value", "reference", "tolerance", "kind", "pass"] {
+        for k in [
+            "case",
+            "metric",
+            "value",
+            "reference",
+            "tolerance",
+            "kind",
+            "pass",
+        ] {
             assert!(c.get(k).is_some(), "{k} missing in {c}");
         }
     }
     let verification = summary["verification"].as_array().unwrap();
     let analytic: toml::Table =
         toml::from_str(&std::fs::read_to_string("reference/analytic.toml").unwrap()).unwrap();
-    assert_eq!(verification.len(), analytic["verification"].as_array().unwrap().len());
+    assert_eq!(
+        verification.len(),
+        analytic["verification"].as_array().unwrap().len()
+    );
     let failed = comps
         .iter()
         .chain(verification)
@@ -885,7 +896,10 @@ fn report_compares_every_entry(out: &Path, o: &std::process::Output) {
     assert!(html.contains("data:image/png;base64,"), "figures embedded");
     for f in summary["figures"].as_array().unwrap() {
         let f = f.as_str().unwrap();
-        assert!(out.join(f).exists() && out.join(f).with_extension("svg").exists(), "{f}");
+        assert!(
+            out.join(f).exists() && out.join(f).with_extension("svg").exists(),
+            "{f}"
+        );
     }
     assert!(out.join("figures/spread_factor.png").exists());
     assert!(out.join("index.md").exists());
@@ -917,13 +931,25 @@ fn shards_merge_into_the_same_report() {
     let sel = "flat_wall,grit_wall,cube_to_sphere,contact_temperature";
     let run = |dir: &Path, shard: Option<&str>| {
         let mut c = splat();
-        c.args(["reproduce", "--level", "smoke", "--no-frames", "--only", sel, "--out"])
-            .arg(dir);
+        c.args([
+            "reproduce",
+            "--level",
+            "smoke",
+            "--no-frames",
+            "--only",
+            sel,
+            "--out",
+        ])
+        .arg(dir);
         if let Some(s) = shard {
             c.args(["--shard", s]);
         }
         let o = c.output().unwrap();
-        assert!(o.status.code().is_some_and(|c| c <= 1), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.code().is_some_and(|c| c <= 1),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     };
     let (one, two) = (scratch("unsharded"), scratch("sharded"));
     run(&one, None);
@@ -935,8 +961,48 @@ fn shards_merge_into_the_same_report() {
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
     };
     let (a, b) = (read(&one), read(&two));
-    for k in ["comparisons", "estimates", "verification", "figures", "pass"] {
+    for k in [
+        "comparisons",
+        "estimates",
+        "verification",
+        "figures",
+        "pass",
+    ] {
         assert_eq!(a[k], b[k], "{k}");
     }
     assert!(b["verification"].as_array().unwrap().len() >= 2);
+}
+
+/// Issue 7: `splat run` into a folder holding another run's outputs refuses (exit 2, naming
+/// the folder and `--force`) and writes nothing; with `--force` it replaces them.
+#[test]
+fn run_refuses_a_used_folder_unless_forced() {
+    let out = scratch("used");
+    let run = |extra: &[&str]| {
+        splat()
+            .args([
+                "run",
+                "cases/verification/contact_temperature.toml",
+                "--level",
+                "smoke",
+                "--no-frames",
+                "--out",
+            ])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert!(run(&[]).status.success());
+    let before = std::fs::read(out.join("metrics.json")).unwrap();
+    let o = run(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--force") && err.contains("metrics.json"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join("metrics.json")).unwrap(), before);
+    let o = run(&["--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }

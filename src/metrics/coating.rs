@@ -77,6 +77,9 @@ pub struct Coating {
     pub thickness_mean: f64,
     /// Covered columns over the region's columns [-].
     pub coverage: f64,
+    /// (x, y, z) [m] of the void voxels in the row of columns through the region's middle
+    /// (the section the report draws).
+    pub section_voids: Vec<[f64; 3]>,
 }
 
 /// The coating formed by particles `members` of `x` over the region [lo, hi] (x, y): per
@@ -106,6 +109,8 @@ pub fn coating(
         top[c] = top[c].max(x[i].z - surface_z + 0.5 * s);
     }
     let (mut voxels, mut voids, mut covered, mut thick) = (0usize, 0usize, 0usize, 0.0);
+    let mut section_voids = Vec::new();
+    let mid = n[1] / 2;
     for j in 0..n[1] {
         for i in 0..n[0] {
             let t = top[j * n[0] + i];
@@ -124,6 +129,9 @@ pub fn coating(
                 voxels += 1;
                 if !colour.inside(&p) {
                     voids += 1;
+                    if j == mid {
+                        section_voids.push([p.x, p.y, p.z]);
+                    }
                 }
             }
         }
@@ -140,6 +148,7 @@ pub fn coating(
             0.0
         },
         coverage: covered as f64 / (n[0] * n[1]) as f64,
+        section_voids,
     }
 }
 

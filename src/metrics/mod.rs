@@ -35,6 +35,8 @@ pub struct SpreadTracker {
     /// deposited droplet particles, 2 droplet particles in flight, 3 substrate particles
     /// within one spacing of the section plane through the splat centre.
     pub snapshots: Vec<[f64; 6]>,
+    /// The build-up's void voxels in its middle section (x, y, z) [m], set by `finish`.
+    pub voids: Vec<[f64; 3]>,
 }
 
 impl SpreadTracker {
@@ -57,6 +59,7 @@ impl SpreadTracker {
                 .first()
                 .map(|st| (st.region_min, st.region_max)),
             snapshots: Vec::new(),
+            voids: Vec::new(),
         }
     }
 
@@ -118,7 +121,8 @@ impl SpreadTracker {
         for i in 0..p.len() {
             if p.phase[i] != Phase::Escaped {
                 let x = p.x[i];
-                self.snapshots.push([t, x.x, x.y, x.z, p.temperature[i], kind[i]]);
+                self.snapshots
+                    .push([t, x.x, x.y, x.z, p.temperature[i], kind[i]]);
             }
         }
         let yc = centroid(&sp.footprint).map_or(0.0, |c| c.1);
@@ -126,7 +130,8 @@ impl SpreadTracker {
             let bx = solver.boundary.x();
             for (k, x) in bx.iter().enumerate().take(sub.substrate.len()) {
                 if sub.conducts(k) && (x.y - yc).abs() < 0.5 * self.s {
-                    self.snapshots.push([t, x.x, x.y, x.z, sub.temperature[k], 3.0]);
+                    self.snapshots
+                        .push([t, x.x, x.y, x.z, sub.temperature[k], 3.0]);
                 }
             }
         }
@@ -178,7 +183,7 @@ impl SpreadTracker {
     }
 
     /// The end-of-run metrics.
-    pub fn finish(&self, solver: &Solver, metrics: &mut BTreeMap<String, f64>) {
+    pub fn finish(&mut self, solver: &Solver, metrics: &mut BTreeMap<String, f64>) {
         let sp = self.splat(solver);
         let fp = &sp.footprint;
         let xi = fp.equivalent_diameter() / self.diameter;
@@ -240,6 +245,7 @@ impl SpreadTracker {
             put("coating_porosity", c.porosity);
             put("coating_thickness_mean", c.thickness_mean);
             put("coating_coverage", c.coverage);
+            self.voids = c.section_voids;
         }
     }
 }

@@ -55,7 +55,11 @@ pub fn heat_colour(t: f64, lo: f64, hi: f64) -> RGBColor {
         (0.85, (1.0, 0.7, 0.0)),
         (1.0, (1.0, 1.0, 0.8)),
     ];
-    let k = stops.iter().rposition(|s| s.0 <= u).unwrap_or(0).min(stops.len() - 2);
+    let k = stops
+        .iter()
+        .rposition(|s| s.0 <= u)
+        .unwrap_or(0)
+        .min(stops.len() - 2);
     let (a, b) = (stops[k], stops[k + 1]);
     let f = (u - a.0) / (b.0 - a.0);
     let mix = |x: f64, y: f64| ((x + f * (y - x)) * 255.0).round() as u8;
@@ -88,7 +92,12 @@ pub struct LineChart<'a> {
 fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) -> R {
     area.fill(&WHITE).map_err(err)?;
     let pts = c.lines.iter().flat_map(|l| l.1.iter().copied());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for (x, y) in pts.chain(c.marks.iter().map(|m| (f64::NAN, m.1))) {
         if x.is_finite() {
             x0 = x0.min(x);
@@ -106,7 +115,13 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
         x1 = x0 + 1.0;
     }
     if c.log {
-        let (ly0, ly1) = (y0.max(1e-300).log10().floor(), y1.max(1e-300).log10().ceil().max(y0.max(1e-300).log10().floor() + 1.0));
+        let (ly0, ly1) = (
+            y0.max(1e-300).log10().floor(),
+            y1.max(1e-300)
+                .log10()
+                .ceil()
+                .max(y0.max(1e-300).log10().floor() + 1.0),
+        );
         let (lx0, lx1) = (x0.log10() - 0.1, x1.log10() + 0.1);
         let mut ch = ChartBuilder::on(area)
             .caption(c.title, ("sans-serif", 22))
@@ -122,14 +137,22 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
             .map_err(err)?;
         for (k, (label, line)) in c.lines.iter().enumerate() {
             let col = series_colour(k);
-            let l: Vec<(f64, f64)> = line.iter().map(|&(x, y)| (x.log10(), y.max(1e-300).log10())).collect();
+            let l: Vec<(f64, f64)> = line
+                .iter()
+                .map(|&(x, y)| (x.log10(), y.max(1e-300).log10()))
+                .collect();
             ch.draw_series(LineSeries::new(l.clone(), col.stroke_width(2)))
                 .map_err(err)?
                 .label(label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
-            ch.draw_series(l.iter().map(|&p| Circle::new(p, 4, col.filled()))).map_err(err)?;
+            ch.draw_series(l.iter().map(|&p| Circle::new(p, 4, col.filled())))
+                .map_err(err)?;
         }
-        ch.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
         return Ok(());
     }
     let pad = 0.05 * (y1 - y0).max(1e-12);
@@ -140,7 +163,11 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, (y0 - pad).min(0.0)..y1 + pad)
         .map_err(err)?;
-    ch.configure_mesh().x_desc(c.x_label).y_desc(c.y_label).draw().map_err(err)?;
+    ch.configure_mesh()
+        .x_desc(c.x_label)
+        .y_desc(c.y_label)
+        .draw()
+        .map_err(err)?;
     for (k, (label, line)) in c.lines.iter().enumerate() {
         let col = series_colour(k);
         ch.draw_series(LineSeries::new(line.clone(), col.stroke_width(2)))
@@ -159,14 +186,22 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
             })
             .collect();
         for seg in dashes.chunks(3) {
-            ch.draw_series(LineSeries::new(vec![seg[0], seg[1]], col.stroke_width(2))).map_err(err)?;
+            ch.draw_series(LineSeries::new(vec![seg[0], seg[1]], col.stroke_width(2)))
+                .map_err(err)?;
         }
-        ch.draw_series(std::iter::once(PathElement::new(vec![(x0, *y), (x0, *y)], col)))
-            .map_err(err)?
-            .label(label.as_str())
-            .legend(move |(x, yy)| PathElement::new(vec![(x, yy), (x + 20, yy)], col.stroke_width(2)));
+        ch.draw_series(std::iter::once(PathElement::new(
+            vec![(x0, *y), (x0, *y)],
+            col,
+        )))
+        .map_err(err)?
+        .label(label.as_str())
+        .legend(move |(x, yy)| PathElement::new(vec![(x, yy), (x + 20, yy)], col.stroke_width(2)));
     }
-    ch.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+    ch.configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
     Ok(())
 }
 
@@ -189,8 +224,17 @@ fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, m: &Map) -> R {
     area.fill(&WHITE).map_err(err)?;
     let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 110);
     let um = |v: f64| v * 1e6;
-    let all = m.points.iter().map(|p| (p.0, p.1)).chain(m.marked.iter().copied());
-    let (mut a0, mut a1, mut b0, mut b1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let all = m
+        .points
+        .iter()
+        .map(|p| (p.0, p.1))
+        .chain(m.marked.iter().copied());
+    let (mut a0, mut a1, mut b0, mut b1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for (a, b) in all {
         a0 = a0.min(um(a));
         a1 = a1.max(um(a));
@@ -214,12 +258,18 @@ fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, m: &Map) -> R {
         .draw()
         .map_err(err)?;
     let (lo, hi) = m.t_range;
-    ch.draw_series(m.points.iter().map(|&(a, b, t)| {
-        Circle::new((um(a), um(b)), 2, heat_colour(t, lo, hi).filled())
-    }))
+    ch.draw_series(
+        m.points
+            .iter()
+            .map(|&(a, b, t)| Circle::new((um(a), um(b)), 2, heat_colour(t, lo, hi).filled())),
+    )
     .map_err(err)?;
-    ch.draw_series(m.marked.iter().map(|&(a, b)| Cross::new((um(a), um(b)), 3, BLUE.stroke_width(1))))
-        .map_err(err)?;
+    ch.draw_series(
+        m.marked
+            .iter()
+            .map(|&(a, b)| Cross::new((um(a), um(b)), 3, BLUE.stroke_width(1))),
+    )
+    .map_err(err)?;
     // Colour bar.
     let mut cb = ChartBuilder::on(&bar)
         .margin_top(40)
@@ -238,7 +288,10 @@ fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, m: &Map) -> R {
     cb.draw_series((0..steps).map(|k| {
         let t0 = lo + (hi - lo) * k as f64 / steps as f64;
         let t1 = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-        Rectangle::new([(0.0, t0), (1.0, t1)], heat_colour(0.5 * (t0 + t1), lo, hi).filled())
+        Rectangle::new(
+            [(0.0, t0), (1.0, t1)],
+            heat_colour(0.5 * (t0 + t1), lo, hi).filled(),
+        )
     }))
     .map_err(err)?;
     Ok(())

@@ -59,7 +59,10 @@ fn runs(dir: &Path) -> BTreeMap<String, BTreeMap<String, f64>> {
         let Ok(v) = serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&text) else {
             continue;
         };
-        let m = v.into_iter().filter_map(|(k, v)| v.as_f64().map(|x| (k, x))).collect();
+        let m = v
+            .into_iter()
+            .filter_map(|(k, v)| v.as_f64().map(|x| (k, x)))
+            .collect();
         if let Some(name) = p.file_name().map(|n| n.to_string_lossy().into_owned()) {
             out.insert(name, m);
         }
@@ -85,7 +88,11 @@ fn machine() -> String {
         .map(|s| s.trim().to_string())
         .unwrap_or_else(|_| "unknown host".into());
     let cpus = std::thread::available_parallelism().map_or(0, |n| n.get());
-    format!("{host}, {} {}, {cpus} logical CPUs", std::env::consts::OS, std::env::consts::ARCH)
+    format!(
+        "{host}, {} {}, {cpus} logical CPUs",
+        std::env::consts::OS,
+        std::env::consts::ARCH
+    )
 }
 
 /// Renders `index.md`, `index.html`, `summary.json` and `figures/` into `opts.dir`.
@@ -110,7 +117,11 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
     };
     // Paper-level counts first (they need the case files), then the lookups.
     let mut paper_counts: BTreeMap<(String, String), Option<f64>> = BTreeMap::new();
-    for e in paper.entry.iter().filter(|e| e.level.as_deref() == Some("paper")) {
+    for e in paper
+        .entry
+        .iter()
+        .filter(|e| e.level.as_deref() == Some("paper"))
+    {
         let v = paper_count(&e.case, &e.metric);
         paper_counts.insert((e.case.clone(), e.metric.clone()), v);
     }

@@ -139,7 +139,10 @@ pub fn compare_paper(paper: &Paper, get: &Lookup) -> Vec<Comparison> {
         .entry
         .iter()
         .map(|e| {
-            let tol = paper.tolerances.get(&e.tolerance).map_or(0.0, |t| t.relative);
+            let tol = paper
+                .tolerances
+                .get(&e.tolerance)
+                .map_or(0.0, |t| t.relative);
             let value = get(&e.case, &e.metric, e.level.as_deref());
             let reference = match &e.than_case {
                 Some(c) => get(c, &e.metric, e.level.as_deref()),
@@ -214,7 +217,11 @@ pub fn recompute(e: &Estimate) -> Option<f64> {
     match e.metric.as_str() {
         "spread_factor_max" => {
             let (rho, v, d) = (i("density")?, i("velocity")?, i("diameter")?);
-            let (sigma, mu, theta) = (i("surface_tension")?, i("viscosity")?, i("contact_angle_deg")?);
+            let (sigma, mu, theta) = (
+                i("surface_tension")?,
+                i("viscosity")?,
+                i("contact_angle_deg")?,
+            );
             let we = rho * v * v * d / sigma;
             let re = rho * v * d / mu;
             let c = theta.to_radians().cos();

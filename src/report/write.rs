@@ -55,7 +55,10 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
         .filter(|(_, m)| single(m))
         .map(|(name, _)| {
             let rows = read_csv(&dir.join(name).join("series.csv"), &["t", "spread_factor"]);
-            (name.clone(), rows.iter().map(|r| (r[0] * 1e6, r[1])).collect())
+            (
+                name.clone(),
+                rows.iter().map(|r| (r[0] * 1e6, r[1])).collect(),
+            )
         })
         .filter(|(_, l): &(String, Vec<(f64, f64)>)| !l.is_empty())
         .collect();
@@ -78,7 +81,10 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
     let profiles: Vec<(String, Vec<(f64, f64)>)> = cases
         .keys()
         .filter_map(|name| {
-            let rows = read_csv(&dir.join(name).join("profiles.csv"), &["t", "z", "temperature"]);
+            let rows = read_csv(
+                &dir.join(name).join("profiles.csv"),
+                &["t", "z", "temperature"],
+            );
             let t0 = rows.first()?[0];
             let l: Vec<(f64, f64)> = rows
                 .iter()
@@ -133,13 +139,23 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
                 continue; // one section, at the first snapshot time
             }
             let splat: Vec<&&Vec<f64>> = at.iter().filter(|r| r[5] == 0.0).collect();
-            let yc = if splat.is_empty() {
+            // The build-up's section runs through its voids' row (its only snapshot is the
+            // end, where the voids were found); a splat's through its centre.
+            let voids = read_csv(&dir.join(name).join("voids.csv"), &["x", "y", "z"]);
+            let yc = if let Some(v) = voids.first() {
+                v[1]
+            } else if splat.is_empty() {
                 0.0
             } else {
                 splat.iter().map(|r| r[2]).sum::<f64>() / splat.len() as f64
             };
+
             let sec = Map {
-                title: &format!("{name}: vertical section y = {:.1} um at {:.2} us", yc * 1e6, t * 1e6),
+                title: &format!(
+                    "{name}: vertical section y = {:.1} um at {:.2} us",
+                    yc * 1e6,
+                    t * 1e6
+                ),
                 a_label: "x",
                 b_label: "z",
                 points: at
@@ -147,7 +163,7 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
                     .filter(|r| r[5] == 3.0 || (r[5] <= 1.0 && (r[2] - yc).abs() < 0.5 * s))
                     .map(|r| (r[1], r[3], r[4]))
                     .collect(),
-                marked: Vec::new(),
+                marked: voids.iter().map(|v| (v[0], v[2])).collect(),
                 t_range: (300.0, 2500.0),
             };
             map(&fig.join(format!("{name}_section_{tag}")), &sec)?;
@@ -156,18 +172,30 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
     }
     // Convergence of the verification cases that study their own.
     let conv: Vec<(String, Vec<(f64, f64)>)> = [
-        ("poiseuille", vec![("poiseuille_error", 1.0), ("poiseuille_error_coarse", 2.0)]),
+        (
+            "poiseuille",
+            vec![("poiseuille_error", 1.0), ("poiseuille_error_coarse", 2.0)],
+        ),
         (
             "conduction_1d",
-            vec![("conduction_error", 1.0), ("conduction_error_2r", 2.0), ("conduction_error_4r", 4.0)],
+            vec![
+                ("conduction_error", 1.0),
+                ("conduction_error_2r", 2.0),
+                ("conduction_error_4r", 4.0),
+            ],
         ),
     ]
     .into_iter()
     .filter_map(|(case, pts)| {
         let m = verification.get(case)?;
         let r = m.get("particle_radius")?;
-        let l: Vec<(f64, f64)> = pts.iter().filter_map(|(k, f)| Some((r * f, *m.get(*k)?))).collect();
-        (l.len() > 1).then(|| (case.to_string(), l))
+        let l: Vec<(f64, f64)> = pts
+            .iter()
+            .filter_map(|(k, f)| Some((r * f, *m.get(*k)?)))
+            .collect();
+        // Observed order between the two finest radii.
+        let order = (l.len() > 1).then(|| (l[1].1 / l[0].1).ln() / (l[1].0 / l[0].0).ln());
+        order.map(|o| (format!("{case}: observed order {o:.2}"), l))
     })
     .collect();
     if !conv.is_empty() {
@@ -196,7 +224,11 @@ pub fn num_sig(v: f64, sig: usize) -> String {
         let e = a.log10().floor() as i32;
         let digits = (sig - 1 - e).max(0) as usize;
         let step = 10f64.powi(e - sig + 1);
-        let r = if step > 1.0 { (v / step).round() * step } else { v };
+        let r = if step > 1.0 {
+            (v / step).round() * step
+        } else {
+            v
+        };
         format!("{r:.digits$}")
     } else {
         format!("{v:.*e}", (sig - 1) as usize)
@@ -232,7 +264,11 @@ pub fn markdown(s: &Summary, paper: &Paper) -> String {
         "Commit `{}`, rendered on {}. Overall: **{}**.\n\n",
         s.commit,
         s.machine,
-        if s.pass { "every comparison passes" } else { "some comparisons fail" }
+        if s.pass {
+            "every comparison passes"
+        } else {
+            "some comparisons fail"
+        }
     ));
     md.push_str(&tables(s, paper, 4));
     md
@@ -306,7 +342,9 @@ fn base64(b: &[u8]) -> String {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::with_capacity(b.len().div_ceil(3) * 4);
     for c in b.chunks(3) {
-        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        let n = (c[0] as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u32;
         for k in 0..4 {
             if k <= c.len() {
                 s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
@@ -319,7 +357,9 @@ fn base64(b: &[u8]) -> String {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// Markdown tables to HTML (the subset `markdown` writes: headings, paragraphs, tables).
@@ -399,7 +439,8 @@ pub fn documents(dir: &Path, s: &Summary, paper: &Paper) -> Result<(), String> {
     let p = dir.join("index.md");
     write_atomic(&p, md.as_bytes()).map_err(|e| io(&p, e))?;
     let p = dir.join("index.html");
-    write_atomic(&p, html(&markdown(s, paper), dir, &s.figures).as_bytes()).map_err(|e| io(&p, e))?;
+    write_atomic(&p, html(&markdown(s, paper), dir, &s.figures).as_bytes())
+        .map_err(|e| io(&p, e))?;
     Ok(())
 }
 
