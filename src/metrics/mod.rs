@@ -118,11 +118,11 @@ impl SpreadTracker {
         for &i in &sp.members {
             kind[i] = 0.0;
         }
-        for i in 0..p.len() {
+        for (i, k) in kind.iter().enumerate() {
             if p.phase[i] != Phase::Escaped {
                 let x = p.x[i];
                 self.snapshots
-                    .push([t, x.x, x.y, x.z, p.temperature[i], kind[i]]);
+                    .push([t, x.x, x.y, x.z, p.temperature[i], *k]);
             }
         }
         let yc = centroid(&sp.footprint).map_or(0.0, |c| c.1);
