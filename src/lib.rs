@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod case;
+pub mod diagnose;
 pub mod io;
 pub mod material;
 pub mod metrics;

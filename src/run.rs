@@ -374,6 +374,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         let info = solver
             .step_capped(cap)
             .map_err(|e| RunError::Solver(e.to_string()))?;
+        crate::diagnose::check(&solver, &info).map_err(RunError::Solver)?;
         last.add(&info);
         run_stats.add(&info);
         wall_heat += info.stages.iter().map(|(_, r)| r.wall_heat).sum::<f64>();

@@ -1006,3 +1006,35 @@ fn run_refuses_a_used_folder_unless_forced() {
     let o = run(&["--force"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// Issue 7: a time step that collapses below `solver.dt_min` stops the run with exit 3 and
+/// a message naming the step, the time, the speed, the particle and its position, and a
+/// hint; nothing half-written is left (no metrics.json).
+#[test]
+fn collapsed_time_step_stops_the_run_with_a_diagnosis() {
+    let dir = scratch("collapse");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = "cases/verification/isothermal_impact.toml";
+    let text = std::fs::read_to_string(case).unwrap();
+    // The droplet at 200 m/s needs steps near 1e-9 s; a 5e-9 s minimum cannot be kept.
+    let modified = text.replacen("dt_max = 1e-8", "dt_max = 1e-8\ndt_min = 5e-9", 1);
+    assert_ne!(modified, text);
+    std::fs::write(dir.join("case.toml"), modified).unwrap();
+    let o = splat()
+        .args(["run", "--level", "smoke", "--no-frames", "--out"])
+        .arg(dir.join("out"))
+        .arg(dir.join("case.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    for part in [
+        "time step collapsed at step",
+        "t = ",
+        "m/s at particle",
+        "hint",
+    ] {
+        assert!(err.contains(part), "{part:?} not in {err}");
+    }
+    assert!(!dir.join("out/metrics.json").exists());
+}

@@ -1,0 +1,62 @@
+//! Blow-up diagnosis after every step (issue 7): non-finite state and a collapsed time step
+//! stop the run with the step, the time, the quantity, the particle and a hint.
+
+use splat_solver::pipeline::{Solver, StepInfo};
+use splat_solver::state::Phase;
+
+/// The first particle (not escaped) with a non-finite position, velocity or temperature:
+/// (index, quantity).
+fn non_finite(solver: &Solver) -> Option<(usize, &'static str)> {
+    let p = &solver.particles;
+    (0..p.len()).find_map(|i| {
+        if p.phase[i] == Phase::Escaped {
+            return None;
+        }
+        if !p.x[i].iter().all(|c| c.is_finite()) {
+            Some((i, "position"))
+        } else if !p.v[i].iter().all(|c| c.is_finite()) {
+            Some((i, "velocity"))
+        } else if !p.temperature[i].is_finite() {
+            Some((i, "temperature"))
+        } else {
+            None
+        }
+    })
+}
+
+/// The fastest particle not escaped: (index, speed).
+fn fastest(solver: &Solver) -> Option<(usize, f64)> {
+    let p = &solver.particles;
+    (0..p.len())
+        .filter(|&i| p.phase[i] != Phase::Escaped)
+        .map(|i| (i, p.v[i].norm()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Checks the state after a step; Err(message) stops the run.
+pub fn check(solver: &Solver, info: &StepInfo) -> Result<(), String> {
+    let (step, t) = (solver.steps(), solver.time());
+    let at = |i: usize| {
+        let x = solver.particles.x[i];
+        format!("particle {i} at ({:e}, {:e}, {:e}) m", x.x, x.y, x.z)
+    };
+    if let Some((i, q)) = non_finite(solver) {
+        return Err(format!(
+            "blow-up at step {step}, t = {t:e} s: non-finite {q} of {}; hint: lower \
+             solver.cfl_factor or solver.dt_max, or look for a model that is unstable at this \
+             resolution",
+            at(i)
+        ));
+    }
+    if info.dt_clamped {
+        let (i, v) = fastest(solver).unwrap_or((0, f64::NAN));
+        return Err(format!(
+            "time step collapsed at step {step}, t = {t:e} s: the CFL step fell below \
+             solver.dt_min = {:e} s; velocity {v:.3e} m/s at {}; hint: a particle is being \
+             shot out (look at the frames before this time) or solver.dt_min is too large",
+            solver.params().dt_min,
+            at(i)
+        ));
+    }
+    Ok(())
+}
