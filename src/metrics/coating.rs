@@ -250,4 +250,51 @@ mod tests {
         );
         assert!(holed.porosity > 0.05);
     }
+
+    /// A pocket under the footprint: filled with particles it reads 1, empty 0.
+    #[test]
+    fn undercut_fill_of_a_filled_and_an_empty_pocket() {
+        use splat_solver::rough_surface::{Pocket, RoughSurface};
+        use splat_solver::sampling::HeightField;
+        let s = 1.0;
+        let kernel = Kernel::new(KernelKind::CubicSpline, 2.0 * s);
+        let mut surf = RoughSurface::from_field(HeightField {
+            origin: [0.0, 0.0],
+            spacing: [10.0, 10.0],
+            heights: vec![vec![0.0; 5]; 5],
+        });
+        surf.pockets.push(Pocket {
+            centre: Vec3::new(20.0, 20.0, -1.0),
+            semi_axes: Vec3::new(4.0, 4.0, 3.0),
+        });
+        // A splat layer on the surface, and the particles filling the pocket.
+        let mut x = Vec::new();
+        for j in 10..30 {
+            for i in 10..30 {
+                x.push(Vec3::new(i as f64 + 0.5, j as f64 + 0.5, 0.5));
+            }
+        }
+        let layer = x.len();
+        for k in -5..0 {
+            for j in 14..26 {
+                for i in 14..26 {
+                    let p = Vec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5);
+                    if surf.phi(&p) > 0.0 {
+                        x.push(p);
+                    }
+                }
+            }
+        }
+        let v = vec![1.0; x.len()];
+        let fp = super::super::footprint::Footprint::of(x[..layer].iter().map(|p| [p.x, p.y]), s);
+        let all: Vec<usize> = (0..x.len()).collect();
+        let full = undercut_fill(&surf, &Colour::new(&x, &v, &all, kernel), &fp, s).unwrap();
+        assert!(full > 0.8, "filled pocket reads {full}");
+        let top: Vec<usize> = (0..layer).collect();
+        let empty = undercut_fill(&surf, &Colour::new(&x, &v, &top, kernel), &fp, s).unwrap();
+        assert!(empty < 0.3, "empty pocket reads {empty}");
+        // No pocket under an empty footprint.
+        let none = super::super::footprint::Footprint::default();
+        assert!(undercut_fill(&surf, &Colour::new(&x, &v, &all, kernel), &none, s).is_none());
+    }
 }
