@@ -99,8 +99,14 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
     let s = 2.0 * r;
     let vol = s * s * s;
     let mut fluid = ParticleSet::default();
-    for body in case.fluid.iter().filter(|b| b.release_time() == 0.0) {
+    // Index of the `fluid` body each particle comes from.
+    let mut body_of: Vec<usize> = Vec::new();
+    for (bi, body) in case.fluid.iter().enumerate() {
+        if body.release_time() != 0.0 {
+            continue;
+        }
         let b = sample_body(case, body, r);
+        body_of.extend(std::iter::repeat_n(bi, b.x.len()));
         for x in b.x {
             fluid.push_fluid(x, b.v, vol, b.density, b.material);
             *fluid.temperature.last_mut().expect("just pushed") = b.temperature;
@@ -178,7 +184,85 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
         let sample = sampling::WallSample { x, volume };
         walls.push((case.walls.len() + j) as u16, sample, false);
     }
+    overlaps(case, &fluid.x, &body_of, &walls, s)?;
     Ok(Particles { fluid, walls })
+}
+
+/// Fluid that starts within half a spacing of a wall or substrate particle, or of a
+/// particle of another fluid body, is an impossible start: rejected naming both.
+fn overlaps(
+    case: &Case,
+    fluid: &[Vec3],
+    body_of: &[usize],
+    walls: &WallParticles,
+    s: f64,
+) -> Result<(), crate::case::CaseError> {
+    use std::collections::HashMap;
+    let key = |p: &Vec3| {
+        (
+            (p.x / s).floor() as i64,
+            (p.y / s).floor() as i64,
+            (p.z / s).floor() as i64,
+        )
+    };
+    // Points of walls (owner: wall index) and of fluid bodies (owner: body index):
+    // (is a wall point, owner, index).
+    type Owned = (bool, usize, usize);
+    let mut grid: HashMap<(i64, i64, i64), Vec<Owned>> = HashMap::new();
+    for (k, p) in walls.x.iter().enumerate() {
+        grid.entry(key(p))
+            .or_default()
+            .push((true, walls.wall[k] as usize, k));
+    }
+    for (i, p) in fluid.iter().enumerate() {
+        grid.entry(key(p)).or_default().push((false, body_of[i], i));
+    }
+    let name = |wall: bool, owner: usize| {
+        if !wall {
+            format!("fluid[{owner}]")
+        } else if owner < case.walls.len() {
+            format!("walls[{owner}]")
+        } else {
+            format!("substrates[{}]", owner - case.walls.len())
+        }
+    };
+    let lim = (0.5 * s) * (0.5 * s);
+    for (i, p) in fluid.iter().enumerate() {
+        let (a, b, c) = key(p);
+        for da in -1..=1 {
+            for db in -1..=1 {
+                for dc in -1..=1 {
+                    let Some(pts) = grid.get(&(a + da, b + db, c + dc)) else {
+                        continue;
+                    };
+                    for &(wall, owner, k) in pts {
+                        if !wall && owner == body_of[i] {
+                            continue;
+                        }
+                        let q = if wall { walls.x[k] } else { fluid[k] };
+                        if (q - p).norm_squared() < lim {
+                            return Err(crate::case::CaseError::Invalid {
+                                file: case.source.clone(),
+                                field: format!("fluid[{}]", body_of[i]),
+                                message: format!(
+                                    "starts overlapping {}: particles {:e} m apart at ({:e}, \
+                                     {:e}, {:e}) m, closer than half a lattice spacing ({:e} m); \
+                                     move the body clear of it",
+                                    name(wall, owner),
+                                    (q - p).norm(),
+                                    p.x,
+                                    p.y,
+                                    p.z,
+                                    0.5 * s
+                                ),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The surface built when the case was loaded.

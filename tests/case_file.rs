@@ -1015,3 +1015,31 @@ fn rough_surfaces_parse_and_reject_bad_keys() {
     }
     assert_fails(&sub(-0.02), "substrates[0].min");
 }
+
+/// Issue 7: fluid that starts inside a wall or inside another droplet is rejected before
+/// any work, naming the body and what it overlaps.
+#[test]
+fn overlapping_starts_are_rejected() {
+    let sphere = |c: &str| {
+        format!(
+            "[[fluid]]\nshape = \"sphere\"\nmaterial = \"water\"\ncenter = {c}\ndiameter = 0.2\n"
+        )
+    };
+    let wall = "[[walls]]\nshape = \"plane\"\npoint = [0.5, 0.5, 0.7]\nnormal = [0.0, 0.0, 1.0]\nsize = [1.0, 1.0]\n";
+    let check = |text: &str| {
+        let case = parse(text).unwrap();
+        splat::scene::check(&case, Level::Coarse).map(|_| ())
+    };
+    // MINIMAL's block fills [0, 0.5]^3; the sphere at z = 0.7 sits on the wall at 0.7.
+    let into_wall = format!("{MINIMAL}{}{wall}", sphere("[0.75, 0.75, 0.72]"));
+    let e = check(&into_wall).unwrap_err().to_string();
+    assert!(e.contains("fluid[1]") && e.contains("walls[0]"), "{e}");
+    let into_block = format!("{MINIMAL}{}", sphere("[0.45, 0.45, 0.45]"));
+    let e = check(&into_block).unwrap_err().to_string();
+    assert!(
+        e.contains("overlapping") && e.contains("fluid[0]") && e.contains("fluid[1]"),
+        "{e}"
+    );
+    let clear = format!("{MINIMAL}{}{wall}", sphere("[0.75, 0.75, 0.85]"));
+    check(&clear).unwrap();
+}
