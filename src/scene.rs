@@ -97,6 +97,7 @@ pub fn sample_body(case: &Case, body: &FluidBody, r: f64) -> BodySample {
 pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseError> {
     let r = case.particle_radius(level)?;
     let s = 2.0 * r;
+    fits_in_memory(case, level, s)?;
     let vol = s * s * s;
     let mut fluid = ParticleSet::default();
     // Index of the `fluid` body each particle comes from.
@@ -186,6 +187,81 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
     }
     overlaps(case, &fluid.x, &body_of, &walls, s)?;
     Ok(Particles { fluid, walls })
+}
+
+/// Particle counts (fluid, wall, substrate) estimated from volumes and areas alone, before
+/// anything is sampled.
+pub fn quick_counts(case: &Case, s: f64) -> (f64, f64, f64) {
+    let s3 = s * s * s;
+    let fluid: f64 = case
+        .fluid
+        .iter()
+        .map(|b| match b {
+            FluidBody::Block { min, max, .. } => (0..3).map(|k| max[k] - min[k]).product::<f64>(),
+            FluidBody::Sphere {
+                diameter, stretch, ..
+            } => std::f64::consts::PI / 6.0 * diameter.powi(3) * stretch.iter().product::<f64>(),
+        })
+        .sum::<f64>()
+        / s3;
+    let walls: f64 = case
+        .walls
+        .iter()
+        .map(|w| {
+            let area = match w {
+                Wall::Box { min, max, .. } => {
+                    let e = [0, 1, 2].map(|k| max[k] - min[k] + 2.0 * s);
+                    2.0 * (e[0] * e[1] + e[1] * e[2] + e[0] * e[2])
+                }
+                Wall::Plane { size, .. } | Wall::Rough { size, .. } => size[0] * size[1],
+                Wall::HeightField {
+                    spacing, heights, ..
+                } => {
+                    let nx = heights.first().map_or(0, Vec::len).saturating_sub(1);
+                    let ny = heights.len().saturating_sub(1);
+                    nx as f64 * spacing[0] * ny as f64 * spacing[1]
+                }
+            };
+            area * w.layers() as f64 / (s * s)
+        })
+        .sum();
+    let subs: f64 = case
+        .substrates
+        .iter()
+        .map(|b| (0..3).map(|k| b.max[k] - b.min[k]).product::<f64>())
+        .sum::<f64>()
+        / s3;
+    (fluid, walls, subs)
+}
+
+/// Memory available to this process [bytes] (MemAvailable of /proc/meminfo), if known.
+fn available_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Rejects a case whose particles would not fit in this machine's memory, before any is
+/// sampled (estimate as `splat check`'s, from volumes and areas).
+fn fits_in_memory(case: &Case, level: Level, s: f64) -> Result<(), crate::case::CaseError> {
+    let (nf, nw, ns) = quick_counts(case, s);
+    let need =
+        nf * BYTES_PER_FLUID as f64 + nw * BYTES_PER_WALL as f64 + ns * BYTES_PER_SUBSTRATE as f64;
+    match available_memory() {
+        Some(have) if need > have => Err(crate::case::CaseError::Invalid {
+            file: case.source.clone(),
+            field: format!("levels.{level}.particle_radius"),
+            message: format!(
+                "about {:.3e} particles need about {:.1} GiB at this level, more than the {:.1} \
+                 GiB this machine has available; use a coarser level or a larger machine",
+                nf + nw + ns,
+                need / (1u64 << 30) as f64,
+                have / (1u64 << 30) as f64
+            ),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Fluid that starts within half a spacing of a wall or substrate particle, or of a

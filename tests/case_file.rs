@@ -1043,3 +1043,25 @@ fn overlapping_starts_are_rejected() {
     let clear = format!("{MINIMAL}{}{wall}", sphere("[0.75, 0.75, 0.85]"));
     check(&clear).unwrap();
 }
+
+/// Issue 7: a case with more particles than the machine's memory holds is rejected before
+/// anything is sampled, with the estimate.
+#[test]
+fn cases_beyond_the_machines_memory_are_rejected() {
+    // A 10 m cube at r = 0.5 mm: 1.25e12 particles.
+    let text = MINIMAL
+        .replace("max = [1.0, 1.0, 1.0]", "max = [10.0, 10.0, 10.0]")
+        .replace("max = [0.5, 0.5, 0.5]", "max = [10.0, 10.0, 10.0]")
+        .replace("particle_radius = 0.005", "particle_radius = 0.0005");
+    let case = parse(&text).unwrap();
+    // Rejected from the estimate (sampling a trillion points would not return).
+    let e = splat::scene::check(&case, Level::Coarse)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("levels.coarse.particle_radius") && e.contains("GiB"),
+        "{e}"
+    );
+    let (nf, _, _) = splat::scene::quick_counts(&case, 0.001);
+    assert!((nf / 1.0e12 - 1.0).abs() < 1e-9, "{nf}");
+}
