@@ -102,8 +102,8 @@ pub fn parse_height_map(text: &str) -> Result<HeightField, String> {
     let (y0, dy, ny) = axis(1, "y")?;
     let mut heights = vec![vec![f64::NAN; nx]; ny];
     for n in &nodes {
-        let i = ((n[0] - x0) / dx).round() as usize;
-        let j = ((n[1] - y0) / dy).round() as usize;
+        let i = (((n[0] - x0) / dx).round() as usize).min(nx - 1);
+        let j = (((n[1] - y0) / dy).round() as usize).min(ny - 1);
         if !heights[j][i].is_nan() {
             return Err(format!("node x = {:e}, y = {:e} appears twice", n[0], n[1]));
         }
@@ -290,6 +290,35 @@ mod tests {
         for (text, want) in cases {
             let e = parse_height_map(text).unwrap_err();
             assert!(e.contains(want), "{text:?}: {e}");
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(512))]
+        /// Issue 7: no input makes the height-map reader panic; it returns a field or a
+        /// message.
+        #[test]
+        fn height_map_reader_never_panics(text in "[0-9eE.,+\\-\n #xyzNaIf]{0,200}") {
+            let _ = parse_height_map(&text);
+        }
+
+        /// Grids of any size and spacing read back exactly, in any line order.
+        #[test]
+        fn grids_round_trip(nx in 2usize..6, ny in 2usize..6, dx in 1e-7f64..1e-3, rev in proptest::bool::ANY) {
+            let mut lines: Vec<String> = (0..ny)
+                .flat_map(|j| (0..nx).map(move |i| (i, j)))
+                .map(|(i, j)| format!("{:e},{:e},{:e}", i as f64 * dx, j as f64 * dx, (i * 10 + j) as f64))
+                .collect();
+            if rev {
+                lines.reverse();
+            }
+            let f = parse_height_map(&lines.join("\n")).unwrap();
+            proptest::prop_assert_eq!(f.heights.len(), ny);
+            for j in 0..ny {
+                for i in 0..nx {
+                    proptest::prop_assert_eq!(f.heights[j][i], (i * 10 + j) as f64);
+                }
+            }
         }
     }
 }
