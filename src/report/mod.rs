@@ -70,15 +70,19 @@ fn runs(dir: &Path) -> BTreeMap<String, BTreeMap<String, f64>> {
     out
 }
 
-/// The commit (from `git`, else `SPLAT_COMMIT`, else "unknown").
+/// The commit: `SPLAT_COMMIT` when set (the runs' commit, when the report is rendered
+/// later), else `git rev-parse HEAD`, else "unknown".
 fn commit() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short=12", "HEAD"])
-        .output()
+    std::env::var("SPLAT_COMMIT")
         .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .or_else(|| std::env::var("SPLAT_COMMIT").ok())
+        .or_else(|| {
+            std::process::Command::new("git")
+                .args(["rev-parse", "--short=12", "HEAD"])
+                .output()
+                .ok()
+                .filter(|o| o.status.success())
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        })
         .unwrap_or_else(|| "unknown".into())
 }
 

@@ -116,15 +116,18 @@ pub fn weight(lambda: &[f64; N], phi: &[f64; N]) -> f64 {
     1.0 + lambda.iter().zip(phi).map(|(l, p)| l * p).sum::<f64>()
 }
 
-/// Pair weight from both particles' fits, clamped to [0, W_MAX].
-#[inline]
+/// Pair weight from both particles' fits, clamped to [0, W_MAX]. Kept out of line so
+/// that the uncorrected operator's pair loop stays small enough to inline (inlined, it made
+/// the viscosity stage 2.8 times slower with the correction off).
+#[inline(never)]
 pub fn pair_weight(li: &[f64; N], lj: &[f64; N], d: &Vec3) -> f64 {
     let phi = monomials(d);
     (0.5 * (weight(li, &phi) + weight(lj, &phi))).clamp(0.0, W_MAX)
 }
 
-/// Weight of a one-sided (wall or frozen) partner, clamped to [0, W_MAX].
-#[inline]
+/// Weight of a one-sided (wall or frozen) partner, clamped to [0, W_MAX] (out of line,
+/// as `pair_weight`).
+#[inline(never)]
 pub fn side_weight(li: &[f64; N], d: &Vec3) -> f64 {
     weight(li, &monomials(d)).clamp(0.0, W_MAX)
 }
