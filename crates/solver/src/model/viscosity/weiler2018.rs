@@ -148,124 +148,130 @@ impl Stage for Weiler2018 {
             });
         }
         let lam = &self.lambda;
-        // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
-        let coeff = |i: usize, j: usize, gf: f64, d: &Vec3| -> f64 {
-            let w = if corrected {
-                quartic::pair_weight(&lam[i], &lam[j], d)
-            } else {
-                1.0
-            };
-            D * 0.5 * (mu[i] + mu[j]) * vol[i] * vol[j] * gf * w / (d.norm_squared() + eps)
-        };
-        // Weight of a one-sided partner (wall or frozen) of i.
-        let side = |i: usize, d: &Vec3| {
-            if corrected {
-                quartic::side_weight(&lam[i], d)
-            } else {
-                1.0
-            }
-        };
-        // Rigidified particles are frozen material: a no-slip partner at rest, like a
-        // no-slip wall particle (the fluid's viscosity, their rest volume).
-        let any_frozen = p.phase.contains(&Phase::Rigid);
-        // sum_j c_ij x_ij x_ij^T over rigid partners j (only when some particle is rigid).
-        let frozen_block = |i: usize| -> Matrix3<f64> {
-            let (js, gs) = nb.fluid.of(i);
-            let mut b = Matrix3::zeros();
-            for (&j, &gf) in js.iter().zip(gs) {
-                let j = j as usize;
-                if p.phase[j] == Phase::Rigid {
-                    let d = dom.delta(&p.x[i], &p.x[j]);
-                    let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf * side(i, &d)
-                        / (d.norm_squared() + eps);
-                    b += d * d.transpose() * c;
-                }
-            }
-            b
-        };
-        let geometry = &self.wall_geometry;
-        let half_spacing = 0.25 * k.support_radius();
-        // Wall block sum_k c_ik x_ik x_ik^T (walls at rest, no slip).
-        let wall_block = |i: usize| -> Matrix3<f64> {
-            let mut b = Matrix3::zeros();
-            if walls {
-                let vi = vol[i];
-                let (ks, gs) = nb.boundary.of(i);
-                for (&k_, &gf) in ks.iter().zip(gs) {
-                    if !sticks(k_ as usize) {
-                        continue;
+        // The solve, monomorphised over the pair weights: without the correction the weights
+        // are the constant 1 and the pair loop stays as small as Weiler's operator (a runtime
+        // branch there made the stage 2.8 times slower when inlined, 7 % out of line).
+        // $pair: weight of pair (i, j) along d; $side: of a one-sided (wall or frozen) partner.
+        macro_rules! solve_with {
+            ($pair:expr, $side:expr) => {{
+                // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
+                let pair_w = $pair;
+                let side = $side;
+                let coeff = |i: usize, j: usize, gf: f64, d: &Vec3| -> f64 {
+                    D * 0.5 * (mu[i] + mu[j]) * vol[i] * vol[j] * gf * pair_w(i, j, d)
+                        / (d.norm_squared() + eps)
+                };
+                // Rigidified particles are frozen material: a no-slip partner at rest, like a
+                // no-slip wall particle (the fluid's viscosity, their rest volume).
+                let any_frozen = p.phase.contains(&Phase::Rigid);
+                // sum_j c_ij x_ij x_ij^T over rigid partners j (only when some particle is rigid).
+                let frozen_block = |i: usize| -> Matrix3<f64> {
+                    let (js, gs) = nb.fluid.of(i);
+                    let mut b = Matrix3::zeros();
+                    for (&j, &gf) in js.iter().zip(gs) {
+                        let j = j as usize;
+                        if p.phase[j] == Phase::Rigid {
+                            let d = dom.delta(&p.x[i], &p.x[j]);
+                            let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf * side(i, &d)
+                                / (d.norm_squared() + eps);
+                            b += d * d.transpose() * c;
+                        }
                     }
-                    let d = dom.delta(&p.x[i], &bx[k_ as usize]);
-                    let r2 = d.norm_squared();
-                    let mirror = geometry
-                        .get(k_ as usize)
-                        .map_or(1.0, |g| g.mirror_factor(&d, half_spacing));
-                    let c =
-                        D * mu[i] * vi * bvol[k_ as usize] * gf * mirror * side(i, &d) / (r2 + eps);
-                    b += d * d.transpose() * c;
-                }
-            }
-            b
-        };
-        // y = (M - dt K) x, with (K x)_i = sum_j K_ij (x_i - x_j).
-        let apply = |x: &[Vec3], y: &mut [Vec3]| {
-            par::for_each(y, |i, yi| {
-                *yi = x[i] * p.mass[i];
-                if !moving(i) {
-                    return;
-                }
-                let (js, gs) = nb.fluid.of(i);
-                let mut kx = Vec3::zeros();
-                for (&j, &gf) in js.iter().zip(gs) {
-                    let j = j as usize;
-                    if !moving(j) {
-                        continue;
+                    b
+                };
+                let geometry = &self.wall_geometry;
+                let half_spacing = 0.25 * k.support_radius();
+                // Wall block sum_k c_ik x_ik x_ik^T (walls at rest, no slip).
+                let wall_block = |i: usize| -> Matrix3<f64> {
+                    let mut b = Matrix3::zeros();
+                    if walls {
+                        let vi = vol[i];
+                        let (ks, gs) = nb.boundary.of(i);
+                        for (&k_, &gf) in ks.iter().zip(gs) {
+                            if !sticks(k_ as usize) {
+                                continue;
+                            }
+                            let d = dom.delta(&p.x[i], &bx[k_ as usize]);
+                            let r2 = d.norm_squared();
+                            let mirror = geometry
+                                .get(k_ as usize)
+                                .map_or(1.0, |g| g.mirror_factor(&d, half_spacing));
+                            let c = D * mu[i] * vi * bvol[k_ as usize] * gf * mirror * side(i, &d)
+                                / (r2 + eps);
+                            b += d * d.transpose() * c;
+                        }
                     }
-                    let d = dom.delta(&p.x[i], &p.x[j]);
-                    kx += d * (coeff(i, j, gf, &d) * d.dot(&(x[i] - x[j])));
-                }
-                if any_frozen {
-                    kx += frozen_block(i) * x[i];
-                }
-                if walls {
-                    kx += wall_block(i) * x[i];
-                }
-                *yi -= kx * dt;
-            });
-        };
-        self.inv_diag.resize(n, Matrix3::identity());
-        par::for_each(&mut self.inv_diag, |i, inv| {
-            let mut m = Matrix3::identity() * p.mass[i];
-            if moving(i) {
-                let (js, gs) = nb.fluid.of(i);
-                for (&j, &gf) in js.iter().zip(gs) {
-                    let j = j as usize;
-                    if moving(j) {
-                        let d = dom.delta(&p.x[i], &p.x[j]);
-                        m -= d * d.transpose() * (coeff(i, j, gf, &d) * dt);
+                    b
+                };
+                // y = (M - dt K) x, with (K x)_i = sum_j K_ij (x_i - x_j).
+                let apply = |x: &[Vec3], y: &mut [Vec3]| {
+                    par::for_each(y, |i, yi| {
+                        *yi = x[i] * p.mass[i];
+                        if !moving(i) {
+                            return;
+                        }
+                        let (js, gs) = nb.fluid.of(i);
+                        let mut kx = Vec3::zeros();
+                        for (&j, &gf) in js.iter().zip(gs) {
+                            let j = j as usize;
+                            if !moving(j) {
+                                continue;
+                            }
+                            let d = dom.delta(&p.x[i], &p.x[j]);
+                            kx += d * (coeff(i, j, gf, &d) * d.dot(&(x[i] - x[j])));
+                        }
+                        if any_frozen {
+                            kx += frozen_block(i) * x[i];
+                        }
+                        if walls {
+                            kx += wall_block(i) * x[i];
+                        }
+                        *yi -= kx * dt;
+                    });
+                };
+                self.inv_diag.resize(n, Matrix3::identity());
+                par::for_each(&mut self.inv_diag, |i, inv| {
+                    let mut m = Matrix3::identity() * p.mass[i];
+                    if moving(i) {
+                        let (js, gs) = nb.fluid.of(i);
+                        for (&j, &gf) in js.iter().zip(gs) {
+                            let j = j as usize;
+                            if moving(j) {
+                                let d = dom.delta(&p.x[i], &p.x[j]);
+                                m -= d * d.transpose() * (coeff(i, j, gf, &d) * dt);
+                            }
+                        }
+                        if any_frozen {
+                            m -= frozen_block(i) * dt;
+                        }
+                        m -= wall_block(i) * dt;
                     }
-                }
-                if any_frozen {
-                    m -= frozen_block(i) * dt;
-                }
-                m -= wall_block(i) * dt;
-            }
-            *inv = m
-                .try_inverse()
-                .unwrap_or_else(|| Matrix3::identity() / p.mass[i]);
-        });
-        self.rhs.resize(n, Vec3::zeros());
-        par::for_each(&mut self.rhs, |i, b| *b = p.v[i] * p.mass[i]);
-        self.x.clear();
-        self.x.extend_from_slice(&p.v);
-        let info = linsolve::solve(
-            apply,
-            &self.inv_diag,
-            &self.rhs,
-            &mut self.x,
-            &self.cg,
-            &mut self.scratch,
-        );
+                    *inv = m
+                        .try_inverse()
+                        .unwrap_or_else(|| Matrix3::identity() / p.mass[i]);
+                });
+                self.rhs.resize(n, Vec3::zeros());
+                par::for_each(&mut self.rhs, |i, b| *b = p.v[i] * p.mass[i]);
+                self.x.clear();
+                self.x.extend_from_slice(&p.v);
+                linsolve::solve(
+                    apply,
+                    &self.inv_diag,
+                    &self.rhs,
+                    &mut self.x,
+                    &self.cg,
+                    &mut self.scratch,
+                )
+            }};
+        }
+        let info = if corrected {
+            solve_with!(
+                |i: usize, j: usize, d: &Vec3| quartic::pair_weight(&lam[i], &lam[j], d),
+                |i: usize, d: &Vec3| quartic::side_weight(&lam[i], d)
+            )
+        } else {
+            solve_with!(|_: usize, _: usize, _: &Vec3| 1.0, |_: usize, _: &Vec3| 1.0)
+        };
         self.last = info;
         let x = &self.x;
         let parts = &mut *ctx.particles;
