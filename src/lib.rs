@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod bench;
 pub mod case;
 pub mod diagnose;
+pub mod grid;
 pub mod io;
 pub mod material;
 pub mod metrics;

@@ -273,25 +273,14 @@ fn overlaps(
     walls: &WallParticles,
     s: f64,
 ) -> Result<(), crate::case::CaseError> {
-    use std::collections::HashMap;
-    let key = |p: &Vec3| {
-        (
-            (p.x / s).floor() as i64,
-            (p.y / s).floor() as i64,
-            (p.z / s).floor() as i64,
-        )
-    };
     // Points of walls (owner: wall index) and of fluid bodies (owner: body index):
     // (is a wall point, owner, index).
-    type Owned = (bool, usize, usize);
-    let mut grid: HashMap<(i64, i64, i64), Vec<Owned>> = HashMap::new();
+    let mut grid = crate::grid::HashGrid::new(s);
     for (k, p) in walls.x.iter().enumerate() {
-        grid.entry(key(p))
-            .or_default()
-            .push((true, walls.wall[k] as usize, k));
+        grid.insert(p, (true, walls.wall[k] as usize, k));
     }
     for (i, p) in fluid.iter().enumerate() {
-        grid.entry(key(p)).or_default().push((false, body_of[i], i));
+        grid.insert(p, (false, body_of[i], i));
     }
     let name = |wall: bool, owner: usize| {
         if !wall {
@@ -304,37 +293,27 @@ fn overlaps(
     };
     let lim = (0.5 * s) * (0.5 * s);
     for (i, p) in fluid.iter().enumerate() {
-        let (a, b, c) = key(p);
-        for da in -1..=1 {
-            for db in -1..=1 {
-                for dc in -1..=1 {
-                    let Some(pts) = grid.get(&(a + da, b + db, c + dc)) else {
-                        continue;
-                    };
-                    for &(wall, owner, k) in pts {
-                        if !wall && owner == body_of[i] {
-                            continue;
-                        }
-                        let q = if wall { walls.x[k] } else { fluid[k] };
-                        if (q - p).norm_squared() < lim {
-                            return Err(crate::case::CaseError::Invalid {
-                                file: case.source.clone(),
-                                field: format!("fluid[{}]", body_of[i]),
-                                message: format!(
-                                    "starts overlapping {}: particles {:e} m apart at ({:e}, \
-                                     {:e}, {:e}) m, closer than half a lattice spacing ({:e} m); \
-                                     move the body clear of it",
-                                    name(wall, owner),
-                                    (q - p).norm(),
-                                    p.x,
-                                    p.y,
-                                    p.z,
-                                    0.5 * s
-                                ),
-                            });
-                        }
-                    }
-                }
+        for &(wall, owner, k) in grid.near(p) {
+            if !wall && owner == body_of[i] {
+                continue;
+            }
+            let q = if wall { walls.x[k] } else { fluid[k] };
+            if (q - p).norm_squared() < lim {
+                return Err(crate::case::CaseError::Invalid {
+                    file: case.source.clone(),
+                    field: format!("fluid[{}]", body_of[i]),
+                    message: format!(
+                        "starts overlapping {}: particles {:e} m apart at ({:e}, {:e}, {:e}) \
+                         m, closer than half a lattice spacing ({:e} m); move the body clear \
+                         of it",
+                        name(wall, owner),
+                        (q - p).norm(),
+                        p.x,
+                        p.y,
+                        p.z,
+                        0.5 * s
+                    ),
+                });
             }
         }
     }

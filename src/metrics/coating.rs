@@ -5,8 +5,7 @@
 //! particles, with the solver's kernel and the particles' rest volumes, exceeds 1/2 (1 in
 //! dense material at rest, 1/2 at a flat free surface).
 
-use std::collections::HashMap;
-
+use crate::grid::HashGrid;
 use splat_solver::Vec3;
 use splat_solver::kernel::Kernel;
 use splat_solver::rough_surface::RoughSurface;
@@ -16,16 +15,15 @@ pub struct Colour<'a> {
     x: &'a [Vec3],
     volume: &'a [f64],
     kernel: Kernel,
-    grid: HashMap<(i64, i64, i64), Vec<usize>>,
+    grid: HashGrid<usize>,
 }
 
 impl<'a> Colour<'a> {
     /// The colour field of particles `x` with volumes `volume`, restricted to `members`.
     pub fn new(x: &'a [Vec3], volume: &'a [f64], members: &[usize], kernel: Kernel) -> Self {
-        let h = kernel.support_radius();
-        let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+        let mut grid = HashGrid::new(kernel.support_radius());
         for &i in members {
-            grid.entry(Self::key(&x[i], h)).or_default().push(i);
+            grid.insert(&x[i], i);
         }
         Self {
             x,
@@ -35,31 +33,12 @@ impl<'a> Colour<'a> {
         }
     }
 
-    fn key(p: &Vec3, h: f64) -> (i64, i64, i64) {
-        (
-            (p.x / h).floor() as i64,
-            (p.y / h).floor() as i64,
-            (p.z / h).floor() as i64,
-        )
-    }
-
     /// c(p).
     pub fn at(&self, p: &Vec3) -> f64 {
-        let h = self.kernel.support_radius();
-        let (a, b, c) = Self::key(p, h);
-        let mut sum = 0.0;
-        for da in -1..=1 {
-            for db in -1..=1 {
-                for dc in -1..=1 {
-                    if let Some(js) = self.grid.get(&(a + da, b + db, c + dc)) {
-                        for &j in js {
-                            sum += self.volume[j] * self.kernel.w((self.x[j] - p).norm());
-                        }
-                    }
-                }
-            }
-        }
-        sum
+        self.grid
+            .near(p)
+            .map(|&j| self.volume[j] * self.kernel.w((self.x[j] - p).norm()))
+            .sum()
     }
 
     /// Whether p lies inside the material.

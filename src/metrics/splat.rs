@@ -19,16 +19,9 @@ pub const CONTACT: f64 = 1.0;
 /// Labels of the connected clusters of `x` at distance `link` [m] (union-find over a cell
 /// grid); the label of each point is the smallest index of its cluster.
 pub fn clusters(x: &[Vec3], link: f64) -> Vec<usize> {
-    let key = |p: &Vec3| {
-        (
-            (p.x / link).floor() as i64,
-            (p.y / link).floor() as i64,
-            (p.z / link).floor() as i64,
-        )
-    };
-    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mut grid = crate::grid::HashGrid::new(link);
     for (i, p) in x.iter().enumerate() {
-        grid.entry(key(p)).or_default().push(i);
+        grid.insert(p, i);
     }
     let mut parent: Vec<usize> = (0..x.len()).collect();
     fn find(parent: &mut [usize], mut i: usize) -> usize {
@@ -40,22 +33,12 @@ pub fn clusters(x: &[Vec3], link: f64) -> Vec<usize> {
     }
     let l2 = link * link;
     for (i, p) in x.iter().enumerate() {
-        let (a, b, c) = key(p);
-        for da in -1..=1 {
-            for db in -1..=1 {
-                for dc in -1..=1 {
-                    let Some(js) = grid.get(&(a + da, b + db, c + dc)) else {
-                        continue;
-                    };
-                    for &j in js {
-                        if j > i && (x[j] - p).norm_squared() < l2 {
-                            let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
-                            // The smaller index becomes the root: labels are canonical.
-                            let (lo, hi) = (ri.min(rj), ri.max(rj));
-                            parent[hi] = lo;
-                        }
-                    }
-                }
+        for &j in grid.near(p) {
+            if j > i && (x[j] - p).norm_squared() < l2 {
+                let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
+                // The smaller index becomes the root: labels are canonical.
+                let (lo, hi) = (ri.min(rj), ri.max(rj));
+                parent[hi] = lo;
             }
         }
     }
