@@ -60,3 +60,52 @@ pub fn check(solver: &Solver, info: &StepInfo) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// Checks the run's trends after a step: a solver stuck at its iteration cap for
+/// `solver.max_unconverged_steps` steps in a row, or more fluid than
+/// `solver.max_escaped_fraction` gone from the domain; Err(message) stops the run.
+pub fn check_run(
+    solver: &Solver,
+    spec: &crate::case::SolverSpec,
+    unconverged_streak: u32,
+    info: &StepInfo,
+) -> Result<(), String> {
+    let (step, t) = (solver.steps(), solver.time());
+    let cap = spec.max_unconverged_steps;
+    if cap > 0 && unconverged_streak >= cap {
+        let which = if info.density.converged {
+            "the viscosity CG (solver.viscosity_max_iterations)"
+        } else {
+            "the density solve (solver.max_iterations)"
+        };
+        let (i, v) = fastest(solver).unwrap_or((0, f64::NAN));
+        return Err(format!(
+            "not converging at step {step}, t = {t:e} s: {which} ended at its iteration cap \
+             unconverged for {unconverged_streak} steps in a row (solver.max_unconverged_steps \
+             = {cap}); fastest particle {i} at {v:.3e} m/s; hint: lower solver.cfl_factor, or \
+             raise the iteration cap if the residual is falling"
+        ));
+    }
+    let n = solver.particles.len();
+    let fraction = solver.escaped as f64 / n.max(1) as f64;
+    if fraction > spec.max_escaped_fraction {
+        let p = &solver.particles;
+        let last = (0..n).rev().find(|&i| p.phase[i] == Phase::Escaped);
+        let at = last.map_or(String::new(), |i| {
+            let x = p.x[i];
+            format!(
+                " (e.g. particle {i}, stopped at ({:e}, {:e}, {:e}) m)",
+                x.x, x.y, x.z
+            )
+        });
+        return Err(format!(
+            "particles leaving the domain at step {step}, t = {t:e} s: {} of {n} fluid \
+             particles ({:.1} %) have left{at}, more than solver.max_escaped_fraction = {}; \
+             hint: enlarge the domain or look for a particle shot out in the frames",
+            solver.escaped,
+            100.0 * fraction,
+            spec.max_escaped_fraction
+        ));
+    }
+    Ok(())
+}

@@ -4,8 +4,10 @@
 pub mod analysis;
 pub mod bench;
 pub mod case;
+pub mod checkpoint;
 pub mod diagnose;
 pub mod grid;
+pub mod interrupt;
 pub mod io;
 pub mod material;
 pub mod metrics;
@@ -29,14 +31,27 @@ pub enum RunError {
     /// The solver failed during the run.
     #[error("solver: {0}")]
     Solver(String),
+    /// Interrupted (Ctrl-C or SIGTERM) after writing a checkpoint.
+    #[error("{0}")]
+    Interrupted(String),
     /// Writing an output failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {source}{}", disk_hint(source))]
     Io {
         /// The file.
         path: String,
         /// The I/O error.
         source: std::io::Error,
     },
+}
+
+/// What to do when an output cannot be written for lack of space.
+fn disk_hint(e: &std::io::Error) -> &'static str {
+    if e.kind() == std::io::ErrorKind::StorageFull || e.raw_os_error() == Some(libc::ENOSPC) {
+        " (disk full: the last complete outputs and checkpoint are kept; free space and \
+         continue with --resume)"
+    } else {
+        ""
+    }
 }
 
 impl RunError {

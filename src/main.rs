@@ -36,8 +36,17 @@ enum Command {
         #[arg(long)]
         no_frames: bool,
         /// Replace the outputs of an earlier run in the output directory.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "resume")]
         force: bool,
+        /// Continue from the newest complete checkpoint in the output directory.
+        #[arg(long)]
+        resume: bool,
+        /// Wall time between checkpoints in seconds (0: after every step; default 600).
+        #[arg(long, default_value_t = splat::run::DEFAULT_CHECKPOINT_EVERY, conflicts_with = "no_checkpoints")]
+        checkpoint_every: f64,
+        /// Write no checkpoints.
+        #[arg(long)]
+        no_checkpoints: bool,
     },
     /// Run every case in cases/paper/, each into DIR/<case name>/.
     Reproduce {
@@ -68,6 +77,10 @@ enum Command {
         /// Folder of paper.toml and analytic.toml.
         #[arg(long, default_value = "reference")]
         reference: PathBuf,
+        /// Continue an interrupted reproduction: keep finished cases, resume cases with
+        /// checkpoints, start the rest.
+        #[arg(long)]
+        resume: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -174,7 +187,17 @@ fn main() -> ExitCode {
             threads,
             no_frames,
             force,
+            resume,
+            checkpoint_every,
+            no_checkpoints,
         } => with_threads(threads, || {
+            if !(checkpoint_every >= 0.0 && checkpoint_every.is_finite()) {
+                return fail(
+                    2,
+                    &format!("--checkpoint-every: expected seconds >= 0, got {checkpoint_every}"),
+                );
+            }
+            splat::interrupt::install();
             let case = match load_case(&case) {
                 Ok(c) => c,
                 Err(e) => return fail(2, &e.to_string()),
@@ -192,6 +215,8 @@ fn main() -> ExitCode {
                     frames: !no_frames,
                     progress: None,
                     force,
+                    resume,
+                    checkpoint_every: (!no_checkpoints).then_some(checkpoint_every),
                 },
             ) {
                 Ok(s) => {
@@ -209,6 +234,8 @@ fn main() -> ExitCode {
                 }
                 Err(splat::RunError::Case(e)) => fail(2, &e.to_string()),
                 Err(e @ splat::RunError::Setup(_)) => fail(2, &e.to_string()),
+                Err(e @ splat::RunError::Io { .. }) => fail(2, &e.to_string()),
+                Err(e @ splat::RunError::Interrupted(_)) => fail(130, &e.to_string()),
                 Err(e) => fail(3, &e.to_string()),
             }
         }),
@@ -222,9 +249,11 @@ fn main() -> ExitCode {
             verification_level,
             no_verification,
             reference,
+            resume,
             threads,
             no_frames,
         } => with_threads(threads, || {
+            splat::interrupt::install();
             let shard = match shard.as_deref().map(splat::reproduce::parse_shard) {
                 Some(Err(e)) => return fail(2, &e),
                 Some(Ok(s)) => Some(s),
@@ -239,8 +268,10 @@ fn main() -> ExitCode {
                 frames: !no_frames,
                 verification: (!no_verification).then_some(verification),
                 verification_level: verification_level.unwrap_or(level),
+                resume,
             };
             match splat::reproduce::reproduce(&opts) {
+                Err(e) if splat::interrupt::requested() => fail(130, &e),
                 Err(e) => fail(2, &e),
                 Ok(outcomes) => {
                     let mut failed = 0;

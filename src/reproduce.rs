@@ -24,6 +24,9 @@ pub struct ReproduceOptions {
     pub verification: Option<PathBuf>,
     /// Level of the verification cases.
     pub verification_level: Level,
+    /// Continue an interrupted reproduction: keep finished cases, resume cases that have
+    /// checkpoints, start the rest.
+    pub resume: bool,
 }
 
 /// One case's outcome: (case name, Ok(metrics line) or Err(message)).
@@ -97,18 +100,35 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
         let result = load_case(file)
             .map_err(|e| e.to_string())
             .and_then(|case| {
+                let dir = out.join(&case.name);
+                let finished = dir.join("metrics.json").exists();
+                let saved = !crate::checkpoint::list(&dir.join("checkpoints")).is_empty();
+                if opts.resume && finished && !saved {
+                    eprintln!("{name}: finished earlier, kept (--resume)");
+                    let m = crate::report::read_metrics(&dir).map_err(|e| e.to_string())?;
+                    return Ok(crate::run::RunSummary { metrics: m });
+                }
                 let ro = RunOptions {
                     level,
-                    out: out.join(&case.name),
+                    out: dir,
                     frames: opts.frames && !verify,
                     progress: Some(Progress::new(&case.name)),
-                    // The suite replaces its own case folders.
-                    force: true,
+                    // The suite replaces its own case folders (unless resuming one).
+                    force: !(opts.resume && saved),
+                    resume: opts.resume && saved,
+                    checkpoint_every: Some(crate::run::DEFAULT_CHECKPOINT_EVERY),
                 };
                 run(&case, &ro).map_err(|e| e.to_string())
             })
             .map(|s| summary(&s.metrics));
         outcomes.push((name, result));
+        if crate::interrupt::requested() {
+            return Err(format!(
+                "interrupted during {}: its checkpoint is written; continue with `splat \
+                 reproduce --resume` and the same options",
+                file.display()
+            ));
+        }
     }
     Ok(outcomes)
 }

@@ -7,7 +7,12 @@
 #   sbatch --dependency=afterany:$jid scripts/slurm/report.sbatch
 #
 # LEVEL (default coarse) and OUT (default reports/$LEVEL) come from the environment.
+# Requeued or resubmitted tasks continue where they stopped (--resume): Slurm's SIGTERM
+# (sent to the srun step 120 s before the time limit) makes the running case checkpoint
+# and exit.
 #SBATCH --job-name=splat-reproduce
+#SBATCH --requeue
+#SBATCH --signal=TERM@120
 #SBATCH --array=1-4
 #SBATCH --cpus-per-task=32
 #SBATCH --time=24:00:00
@@ -17,8 +22,8 @@ LEVEL=${LEVEL:-coarse}
 OUT=${OUT:-reports/$LEVEL}
 N=${SLURM_ARRAY_TASK_COUNT:-4}
 K=${SLURM_ARRAY_TASK_ID:-1}
-./target/release/splat reproduce --level "$LEVEL" --no-frames --shard "$K/$N" \
-  --out "$OUT" --threads "${SLURM_CPUS_PER_TASK:-1}"
+srun ./target/release/splat reproduce --level "$LEVEL" --no-frames --shard "$K/$N" \
+  --out "$OUT" --threads "${SLURM_CPUS_PER_TASK:-1}" --resume
 code=$?
 # 1 means a comparison failed (the merged report says which); anything above is an error.
 [ "$code" -le 1 ]

@@ -65,7 +65,7 @@ impl Column {
 /// settled period is what a pressure gauge reports; a single step's DFSPH pressure carries
 /// the solver's unconverged long-wavelength modes (a 1e-4 density tolerance leaves the
 /// lowest mode of a 0.2 m column free to about 10 % of rho g H per step).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct HydrostaticProfile {
     /// Per depth layer: (sum of probe pressures, sum of rho0 g depth, count).
     bins: Vec<(f64, f64, usize)>,
@@ -242,7 +242,7 @@ pub fn deformation(solver: &Solver) -> f64 {
 /// (minimum) if it is positive (negative). The period is the time from the first to the
 /// third turning point: one full oscillation, before damping brings the amplitude down to
 /// the noise.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct TurningPoints {
     threshold: f64,
     /// Current running extreme (time, value) and whether it is a maximum.

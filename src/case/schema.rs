@@ -271,6 +271,15 @@ pub struct SolverSpec {
     /// correction; the lattice's shear response is otherwise 0.70). Default false.
     #[serde(default)]
     pub viscosity_correction: bool,
+    /// Consecutive steps whose density solve or viscosity CG ends at its iteration cap
+    /// unconverged after which the run stops as diverging (exit 3). Default 20; 0: never.
+    #[serde(default = "default_max_unconverged_steps")]
+    pub max_unconverged_steps: u32,
+    /// Fraction of the fluid particles (by count) that may leave the domain before the run
+    /// stops as blown up (exit 3), dimensionless. Default 1 (never: splash leaves by design);
+    /// in (0, 1].
+    #[serde(default = "default_one")]
+    pub max_escaped_fraction: f64,
 }
 
 impl Default for SolverSpec {
@@ -293,6 +302,8 @@ impl Default for SolverSpec {
             viscosity_tolerance: default_viscosity_tolerance(),
             viscosity_max_iterations: default_max_iterations(),
             viscosity_correction: false,
+            max_unconverged_steps: default_max_unconverged_steps(),
+            max_escaped_fraction: 1.0,
         }
     }
 }
@@ -776,6 +787,12 @@ fn default_divergence_tolerance() -> f64 {
 }
 fn default_max_iterations() -> u32 {
     100
+}
+fn default_one() -> f64 {
+    1.0
+}
+fn default_max_unconverged_steps() -> u32 {
+    20
 }
 fn default_min_density_iterations() -> u32 {
     2

@@ -204,6 +204,15 @@ fn solver(case: &Case) -> V {
             ),
         )?;
     }
+    if !(s.max_escaped_fraction > 0.0 && s.max_escaped_fraction <= 1.0) {
+        bad(
+            "solver.max_escaped_fraction",
+            format!(
+                "expected a number in (0, 1], got {}",
+                s.max_escaped_fraction
+            ),
+        )?;
+    }
     integer_at_least("solver.reorder_interval", s.reorder_interval, 1)
 }
 

@@ -54,10 +54,38 @@ pub fn write_atomic_with(
 
 /// Streams `f` into `file` through a buffer, then flushes and fsyncs.
 fn write_sync(file: File, f: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
-    let mut w = BufWriter::new(file);
+    let mut w = Quota(BufWriter::new(file));
     f(&mut w)?;
-    let file = w.into_inner().map_err(io::IntoInnerError::into_error)?;
+    let file = w.0.into_inner().map_err(io::IntoInnerError::into_error)?;
     file.sync_all()
+}
+
+/// Bytes this process has written through [`write_atomic_with`].
+static WRITTEN: AtomicU64 = AtomicU64::new(0);
+
+/// The test hook `SPLAT_DISK_LIMIT` (bytes): once this process has written that many bytes
+/// through atomic writes, further writes fail as on a full disk (ENOSPC). Unset: no limit.
+fn disk_limit() -> Option<u64> {
+    static LIMIT: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    *LIMIT.get_or_init(|| std::env::var("SPLAT_DISK_LIMIT").ok()?.parse().ok())
+}
+
+/// A writer that fails with ENOSPC beyond [`disk_limit`].
+struct Quota<W>(W);
+
+impl<W: Write> Write for Quota<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if let Some(limit) = disk_limit() {
+            let before = WRITTEN.fetch_add(buf.len() as u64, Ordering::Relaxed);
+            if before + buf.len() as u64 > limit {
+                return Err(io::Error::from_raw_os_error(libc::ENOSPC));
+            }
+        }
+        self.0.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.0.flush()
+    }
 }
 
 /// Best-effort fsync of a directory so the rename itself is durable.

@@ -39,7 +39,40 @@ pub struct SpreadTracker {
     pub voids: Vec<[f64; 3]>,
 }
 
+/// What a [`SpreadTracker`] has gathered so far (checkpoints).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct SpreadState {
+    series: Vec<(f64, f64)>,
+    deposit_series: Vec<(f64, f64)>,
+    mean_t0: Option<f64>,
+    profile_times: Vec<f64>,
+    profiles: Vec<[f64; 4]>,
+    snapshots: Vec<[f64; 6]>,
+}
+
 impl SpreadTracker {
+    /// What it has gathered so far.
+    pub fn save(&self) -> SpreadState {
+        SpreadState {
+            series: self.series.clone(),
+            deposit_series: self.deposit_series.clone(),
+            mean_t0: self.mean_t0,
+            profile_times: self.profile_times.clone(),
+            profiles: self.profiles.clone(),
+            snapshots: self.snapshots.clone(),
+        }
+    }
+
+    /// Continues from what [`SpreadTracker::save`] gave.
+    pub fn restore(&mut self, s: SpreadState) {
+        self.series = s.series;
+        self.deposit_series = s.deposit_series;
+        self.mean_t0 = s.mean_t0;
+        self.profile_times = s.profile_times;
+        self.profiles = s.profiles;
+        self.snapshots = s.snapshots;
+    }
+
     /// For a case with a `spread` analysis of droplet diameter `diameter` over the surface
     /// at `surface_z`, at lattice spacing `s`; profiles at `profile_times`.
     pub fn new(case: &Case, diameter: f64, surface_z: f64, s: f64, profile_times: &[f64]) -> Self {

@@ -44,6 +44,17 @@ pub struct Summary {
     pub pass: bool,
 }
 
+/// The numeric entries of `dir/metrics.json`.
+pub fn read_metrics(dir: &Path) -> Result<BTreeMap<String, f64>, String> {
+    let p = dir.join("metrics.json");
+    let text = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let v: BTreeMap<String, serde_json::Value> =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+    Ok(v.into_iter()
+        .filter_map(|(k, v)| v.as_f64().map(|x| (k, x)))
+        .collect())
+}
+
 /// metrics.json of every run folder below `dir` (one level), by case name.
 fn runs(dir: &Path) -> BTreeMap<String, BTreeMap<String, f64>> {
     let mut out = BTreeMap::new();
@@ -53,16 +64,9 @@ fn runs(dir: &Path) -> BTreeMap<String, BTreeMap<String, f64>> {
     let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
     paths.sort();
     for p in paths {
-        let Ok(text) = std::fs::read_to_string(p.join("metrics.json")) else {
+        let Ok(m) = read_metrics(&p) else {
             continue;
         };
-        let Ok(v) = serde_json::from_str::<BTreeMap<String, serde_json::Value>>(&text) else {
-            continue;
-        };
-        let m = v
-            .into_iter()
-            .filter_map(|(k, v)| v.as_f64().map(|x| (k, x)))
-            .collect();
         if let Some(name) = p.file_name().map(|n| n.to_string_lossy().into_owned()) {
             out.insert(name, m);
         }

@@ -20,6 +20,9 @@ use crate::stage::{Slot, Stage, StageContext, StageReport};
 use crate::state::{ParticleSet, PermuteScratch, Phase};
 use std::time::Instant;
 
+mod checkpoint;
+pub use checkpoint::{Checkpoint, CheckpointRef};
+
 /// The pressure solver's view of a [`Solver`], borrowing fields (not `self`) so that the
 /// velocities and warm-start stiffnesses stay mutably borrowable beside it.
 macro_rules! view {
@@ -164,6 +167,9 @@ pub struct Solver {
     last_dt: Option<f64>,
     /// Particles were added since the last search (the old grid's order is stale).
     grown: bool,
+    /// The order the next reorder uses instead of the last search's grid (set when a
+    /// checkpoint is restored, which holds no grid; cleared by the next search).
+    pending_order: Option<Vec<u32>>,
     /// Fluid particles that have left the domain so far.
     pub escaped: usize,
     /// Accumulated wall time per phase.
@@ -200,6 +206,7 @@ impl Solver {
             steps: 0,
             last_dt: None,
             grown: false,
+            pending_order: None,
             escaped: 0,
             times: PhaseTimes::default(),
         };
@@ -279,7 +286,10 @@ impl Solver {
     /// Reorders particles along the Z-order curve of their cells, using the order of the
     /// last neighbour search (a step old, so nearly sorted, and no second grid is needed).
     fn reorder(&mut self) {
-        if self.neighbours.grid().cells() == 0 || self.grown {
+        let pending = self.pending_order.take();
+        if let (Some(order), false) = (pending, self.grown) {
+            self.perm = order;
+        } else if self.neighbours.grid().cells() == 0 || self.grown {
             self.grown = false;
             let mut grid = crate::neighbour::CellGrid::default();
             grid.build(&self.spec, &self.particles.x);
@@ -295,6 +305,7 @@ impl Solver {
 
     /// Neighbour search, densities and DFSPH factors for the current positions.
     fn refresh(&mut self) {
+        self.pending_order = None;
         let t0 = Instant::now();
         let p = &self.particles;
         self.neighbours.search(

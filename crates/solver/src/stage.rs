@@ -52,6 +52,8 @@ pub struct StageReport {
     pub residual: f64,
     /// Heat that flowed into walls held at a temperature during the step [J] (heat stages).
     pub wall_heat: f64,
+    /// An inner solver stopped at its iteration cap short of its tolerance.
+    pub unconverged: bool,
 }
 
 /// One model in the step pipeline. Contract: a stage writes only what its slot allows, works
@@ -70,4 +72,24 @@ pub trait Stage: Send {
     fn max_time_step(&self, _spacing: f64) -> Option<f64> {
         None
     }
+
+    /// State the stage carries from step to step beyond [`ParticleSet`] (for checkpoints;
+    /// most stages carry none).
+    fn save_state(&self) -> StageState {
+        StageState::default()
+    }
+
+    /// Restores what [`Stage::save_state`] gave, on a stage built from the same settings.
+    fn restore_state(&mut self, _state: StageState) -> Result<(), crate::SolverError> {
+        Ok(())
+    }
+}
+
+/// A stage's persistent state as plain numbers (the stage decides the layout).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageState {
+    /// Real values.
+    pub f: Vec<f64>,
+    /// Integer values.
+    pub u: Vec<u32>,
 }

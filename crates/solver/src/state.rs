@@ -11,7 +11,7 @@ use crate::Vec3;
 pub const DEFAULT_TEMPERATURE: f64 = 300.0;
 
 /// What a dynamic particle takes part in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum Phase {
     /// Moves and takes part in the pressure solve.
@@ -24,7 +24,7 @@ pub enum Phase {
 }
 
 /// Dynamic particles, one `Vec` per field; all fields have the same length.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
     /// Position [m].
     pub x: Vec<Vec3>,

@@ -40,7 +40,7 @@
 use crate::model::solidification::rigidification_bobzin2023::RigidContacts;
 use crate::neighbour::Neighbours;
 use crate::par;
-use crate::stage::{Slot, Stage, StageContext, StageReport};
+use crate::stage::{Slot, Stage, StageContext, StageReport, StageState};
 use crate::state::{ParticleSet, Phase};
 use crate::substrate::SubstrateHeat;
 use crate::table::Table;
@@ -196,6 +196,29 @@ impl Brookshaw1985 {
 impl Stage for Brookshaw1985 {
     fn name(&self) -> &'static str {
         "brookshaw1985"
+    }
+
+    fn save_state(&self) -> StageState {
+        let mut state = StageState {
+            f: vec![self.wall_heat],
+            u: Vec::new(),
+        };
+        self.contacts.save(&mut state);
+        state
+    }
+
+    fn restore_state(&mut self, state: StageState) -> Result<(), crate::SolverError> {
+        let bad = |message: String| crate::SolverError::Model {
+            model: "brookshaw1985",
+            message,
+        };
+        let (mut ku, mut kf) = (0, 1);
+        self.wall_heat = *state.f.first().ok_or_else(|| bad("empty state".into()))?;
+        self.contacts = RigidContacts::load(&state.u, &state.f, &mut ku, &mut kf).map_err(bad)?;
+        if ku != state.u.len() || kf != state.f.len() {
+            return Err(bad("state longer than its contents".into()));
+        }
+        Ok(())
     }
 
     fn slot(&self) -> Slot {
@@ -439,6 +462,7 @@ impl Stage for Brookshaw1985 {
             iterations: substeps,
             residual: 0.0,
             wall_heat: step_wall_heat,
+            unconverged: false,
         })
     }
 }

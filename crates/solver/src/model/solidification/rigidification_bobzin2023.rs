@@ -23,6 +23,55 @@ pub struct RigidContacts {
 }
 
 impl RigidContacts {
+    /// Appends the partner lists to `state` (checkpoints): per id, the rigid then the
+    /// boundary list as a length and (partner, gf) pairs.
+    pub fn save(&self, state: &mut crate::stage::StageState) {
+        state.u.push(self.rigid.len() as u32);
+        for lists in [&self.rigid, &self.boundary] {
+            for list in lists {
+                state.u.push(list.len() as u32);
+                for &(j, gf) in list {
+                    state.u.push(j);
+                    state.f.push(gf);
+                }
+            }
+        }
+    }
+
+    /// Reads what [`RigidContacts::save`] appended, from `u[*ku..]` and `f[*kf..]`.
+    pub fn load(u: &[u32], f: &[f64], ku: &mut usize, kf: &mut usize) -> Result<Self, String> {
+        let mut next_u = || {
+            let v = u
+                .get(*ku)
+                .copied()
+                .ok_or("rigid contacts: integers end early");
+            *ku += 1;
+            v
+        };
+        let ids = next_u()? as usize;
+        let mut out = Self::default();
+        for side in 0..2 {
+            let mut lists = Vec::with_capacity(ids.min(u.len()));
+            for _ in 0..ids {
+                let len = next_u()? as usize;
+                let mut list = Vec::with_capacity(len.min(u.len()));
+                for _ in 0..len {
+                    let j = next_u()?;
+                    let gf = *f.get(*kf).ok_or("rigid contacts: reals end early")?;
+                    *kf += 1;
+                    list.push((j, gf));
+                }
+                lists.push(list);
+            }
+            if side == 0 {
+                out.rigid = lists;
+            } else {
+                out.boundary = lists;
+            }
+        }
+        Ok(out)
+    }
+
     /// Freezes every fluid particle below its material's solidus (`solidus[material]`,
     /// None: never) and records its static partners. Returns how many froze.
     pub fn rigidify(

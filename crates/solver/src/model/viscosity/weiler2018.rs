@@ -284,6 +284,7 @@ impl Stage for Weiler2018 {
         Ok(StageReport {
             iterations: info.iterations,
             residual: info.residual,
+            unconverged: !info.converged,
             ..StageReport::default()
         })
     }

@@ -1,13 +1,20 @@
 //! `splat run`: drives the solver over a case and writes metrics, series and frames.
 
+mod outputs;
+mod progress;
+mod stats;
+
 use crate::RunError;
 use crate::analysis;
 use crate::case::{Analysis, Case, Level};
 use crate::io::atomic::write_atomic;
-use crate::io::vtk::{Field, FieldData, PvdEntry, write_pvd, write_vtu};
-use splat_solver::pipeline::Solver;
+use crate::io::vtk::{PvdEntry, write_pvd};
+use outputs::*;
+pub use progress::Progress;
+use serde::{Deserialize, Serialize};
+use splat_solver::pipeline::{Checkpoint, Solver};
+use stats::StepStats;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -24,104 +31,78 @@ pub struct RunOptions {
     pub progress: Option<Progress>,
     /// Replace the outputs of an earlier run in `out` (else such a folder is refused).
     pub force: bool,
+    /// Continue from the newest complete checkpoint in `out/checkpoints`.
+    pub resume: bool,
+    /// Wall time between checkpoints [s] (None: no checkpoints).
+    pub checkpoint_every: Option<f64>,
 }
 
-/// The files and folders a run writes into its output folder.
-const OUTPUTS: [&str; 10] = [
-    "metrics.json",
-    "series.csv",
-    "profiles.csv",
-    "snapshots.csv",
-    "voids.csv",
-    "boundary.vtu",
-    "frames.pvd",
-    "substrate.pvd",
-    "frames",
-    "substrate",
-];
-
-/// Refuses a folder holding another run's outputs unless `force`, in which case they are
-/// removed first (so no stale frame of a longer run survives).
-fn prepare_out(out: &Path, force: bool) -> Result<(), RunError> {
-    let present: Vec<&str> = OUTPUTS
-        .iter()
-        .copied()
-        .filter(|f| out.join(f).exists())
-        .collect();
-    if present.is_empty() {
-        return Ok(());
-    }
-    if !force {
-        return Err(RunError::Setup(format!(
-            "{}: holds the outputs of another run ({}); pass --force to replace them",
-            out.display(),
-            present.join(", ")
-        )));
-    }
-    for f in present {
-        let p = out.join(f);
-        let r = if p.is_dir() {
-            std::fs::remove_dir_all(&p)
-        } else {
-            std::fs::remove_file(&p)
-        };
-        r.map_err(|e| RunError::io(&p, e))?;
-    }
-    Ok(())
-}
-
-/// Progress reporting of a run: a bar redrawn in place on a terminal, else a plain line
-/// every tenth of the simulated time.
-#[derive(Clone, Debug)]
-pub struct Progress {
-    name: String,
-    terminal: bool,
-}
-
-impl Progress {
-    /// Progress of the case `name` on stderr.
-    pub fn new(name: &str) -> Self {
-        use std::io::IsTerminal;
+impl RunOptions {
+    /// A run at `level` into `out` with frames, no progress, no force, no resume, and a
+    /// checkpoint every [`DEFAULT_CHECKPOINT_EVERY`] seconds.
+    pub fn new(level: Level, out: PathBuf) -> Self {
         Self {
-            name: name.to_string(),
-            terminal: std::io::stderr().is_terminal(),
+            level,
+            out,
+            frames: true,
+            progress: None,
+            force: false,
+            resume: false,
+            checkpoint_every: Some(DEFAULT_CHECKPOINT_EVERY),
         }
     }
+}
 
-    /// Reports simulated time `t` of `end` after `steps` steps and `secs` of wall time;
-    /// `last` is the tenth last reported (plain lines), updated.
-    fn report(&self, t: f64, end: f64, steps: u64, secs: f64, last: &mut i64) {
-        let f = (t / end).clamp(0.0, 1.0);
-        let rate = if secs > 0.0 { steps as f64 / secs } else { 0.0 };
-        let eta = if f > 0.0 {
-            format!("{:.0} s", secs * (1.0 - f) / f)
-        } else {
-            "?".to_string()
-        };
-        let text = format!(
-            "{}: t = {t:.3e} / {end:.3e} s ({:.0} %), {steps} steps, {rate:.0} steps/s, ETA {eta}",
-            self.name,
-            100.0 * f
-        );
-        if self.terminal {
-            let width = 30;
-            let done = (f * width as f64) as usize;
-            eprint!(
-                "\r[{}{}] {text}",
-                "#".repeat(done),
-                " ".repeat(width - done)
-            );
-            if f >= 1.0 {
-                eprintln!();
-            }
-        } else {
-            let tenth = (10.0 * f).floor() as i64;
-            if tenth > *last {
-                *last = tenth;
-                eprintln!("{text}");
-            }
-        }
-    }
+/// Default wall time between checkpoints [s] (10 minutes).
+pub const DEFAULT_CHECKPOINT_EVERY: f64 = 600.0;
+
+/// Everything the run loop carries from step to step besides the solver; checkpointed with
+/// it, so a resumed run continues exactly where the saved one stood.
+#[derive(Serialize, Deserialize)]
+struct RunState {
+    series: Series,
+    /// (time, file) of the frames written.
+    pvd: Vec<(f64, String)>,
+    run_stats: StepStats,
+    /// Statistics since the last output row.
+    last: StepStats,
+    max_density_error: f64,
+    settle_max_v: f64,
+    settled: analysis::HydrostaticProfile,
+    /// Bodies still to be released, in release order.
+    pending: Vec<usize>,
+    next_out: f64,
+    frame: usize,
+    substrate_t_max: f64,
+    interface_t_max: f64,
+    wall_heat: f64,
+    /// Enthalpy brought in by bodies released during the run [J].
+    injected: f64,
+    /// Largest relative Stefan front error over the output times of the run's second half.
+    stefan_worst: f64,
+    /// Turning points of the deformation (oscillating droplet).
+    turning: analysis::TurningPoints,
+    enthalpy_0: f64,
+    substrate_h0: f64,
+    spread: Option<crate::metrics::SpreadState>,
+    /// Wall time of the run's earlier segments (before a resume) [s].
+    wall_before: f64,
+    /// Steps in a row that ended with a solver at its cap unconverged.
+    unconverged_streak: u32,
+    /// Wall time spent writing checkpoints [s].
+    checkpoint_seconds: f64,
+    /// Checkpoints written.
+    checkpoints_written: u64,
+}
+
+/// What identifies a checkpoint's run: the case (as parsed) and the level.
+fn stamp(case: &Case, level: Level) -> String {
+    let json = serde_json::to_string(case).expect("a case serialises");
+    format!(
+        "{} {:016x}",
+        level.as_str(),
+        crate::checkpoint::fnv(json.as_bytes())
+    )
 }
 
 /// What a finished run reports.
@@ -130,24 +111,37 @@ pub struct RunSummary {
     pub metrics: BTreeMap<String, f64>,
 }
 
-/// Series columns: one row per output time.
-struct Series {
-    header: Vec<&'static str>,
-    text: String,
-}
-
-impl Series {
-    fn row(&mut self, values: &[f64]) {
-        let cells: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
-        let _ = writeln!(self.text, "{}", cells.join(","));
-    }
-}
-
-/// Runs `case` to its end time, writing outputs into `opts.out` (created if needed).
+/// Runs `case` to its end time, writing outputs into `opts.out` (created if needed); with
+/// `opts.resume`, continues from the newest complete checkpoint there.
 pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let wall = Instant::now();
     let mut solver = crate::scene::build(case, opts.level)?;
-    prepare_out(&opts.out, opts.force)?;
+    let checkpoints = opts.out.join("checkpoints");
+    let stamp = stamp(case, opts.level);
+    let resumed = if opts.resume {
+        let (path, (saved, state, ck)): (PathBuf, (String, RunState, Checkpoint)) =
+            crate::checkpoint::read_newest(&checkpoints).map_err(RunError::Setup)?;
+        if saved != stamp {
+            return Err(RunError::Setup(format!(
+                "{}: written for another case or level ({saved}, this run is {stamp}); \
+                 rerun with --force instead of --resume to start afresh",
+                path.display()
+            )));
+        }
+        solver
+            .restore(ck)
+            .map_err(|e| RunError::Setup(format!("{}: {e}", path.display())))?;
+        eprintln!(
+            "resuming from {} (step {}, t = {:e} s)",
+            path.display(),
+            solver.steps(),
+            solver.time()
+        );
+        Some(state)
+    } else {
+        prepare_out(&opts.out, opts.force)?;
+        None
+    };
     let frames_dir = opts.out.join("frames");
     std::fs::create_dir_all(&frames_dir).map_err(|e| RunError::io(&frames_dir, e))?;
     write_boundary(&solver, &opts.out.join("boundary.vtu"))?;
@@ -176,12 +170,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             "temperature_max",
         ]);
     }
-    let enthalpy_0 = total_enthalpy(&solver);
     let substrate = solver.substrate.is_some();
-    let substrate_h0 = solver
-        .substrate
-        .as_ref()
-        .map_or(0.0, |s| s.total_enthalpy());
     if substrate {
         header.extend(["substrate_temperature_max", "substrate_heat"]);
     }
@@ -189,19 +178,12 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     if solidification {
         header.push("solid_fraction");
     }
-    let mut substrate_t_max: f64 = 0.0;
-    let mut interface_t_max: f64 = 0.0;
     let substrate_dir = opts.out.join("substrate");
     if substrate && opts.frames {
         std::fs::create_dir_all(&substrate_dir).map_err(|e| RunError::io(&substrate_dir, e))?;
     }
-    let mut wall_heat = 0.0;
-    // Enthalpy brought in by bodies released during the run [J].
-    let mut injected = 0.0;
     let conduction = analysis::Conduction1d::of(case);
     let stefan = analysis::Stefan::of(case);
-    // Largest relative front error over the output times of the run's second half.
-    let mut stefan_worst: f64 = 0.0;
     let contact = analysis::ContactTemperature::of(case);
     match case.analysis {
         Some(Analysis::Conduction1d { .. }) => header.push("conduction_error"),
@@ -230,42 +212,81 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         )),
         _ => None,
     };
-    // Turning points of the deformation, with a tenth of the initial one as hysteresis.
-    let d0 = analysis::deformation(&solver);
-    let mut turning = analysis::TurningPoints::new(0.1 * d0.abs());
-    turning.add(solver.time(), d0);
     let nu = kinematic_viscosities(case);
     let g_x = case.physics.gravity[0];
-    let mut series = Series {
-        text: header.join(",") + "\n",
-        header,
-    };
-    let mut pvd = Vec::new();
-    let mut run_stats = StepStats::default();
-    let mut max_density_error: f64 = 0.0;
-    let mut last = StepStats::default();
-    let mut settle_max_v: f64 = 0.0;
-    let mut settled = analysis::HydrostaticProfile::default();
-
-    // Bodies still to be released, in release order.
     let r = case.particle_radius(opts.level)?;
-    let mut pending: Vec<usize> = (0..case.fluid.len())
-        .filter(|&k| case.fluid[k].release_time() > 0.0)
-        .collect();
-    pending.sort_by(|&a, &b| {
-        case.fluid[a]
-            .release_time()
-            .total_cmp(&case.fluid[b].release_time())
-    });
-    let mut next_out = 0.0;
-    let mut frame = 0usize;
+    let mut st = match resumed {
+        Some(mut st) => {
+            if let (Some(tracker), Some(saved)) = (&mut spread, st.spread.take()) {
+                tracker.restore(saved);
+            }
+            st
+        }
+        None => {
+            // Turning points of the deformation, with a tenth of the initial one as
+            // hysteresis.
+            let d0 = analysis::deformation(&solver);
+            let mut turning = analysis::TurningPoints::new(0.1 * d0.abs());
+            turning.add(solver.time(), d0);
+            let mut pending: Vec<usize> = (0..case.fluid.len())
+                .filter(|&k| case.fluid[k].release_time() > 0.0)
+                .collect();
+            pending.sort_by(|&a, &b| {
+                case.fluid[a]
+                    .release_time()
+                    .total_cmp(&case.fluid[b].release_time())
+            });
+            RunState {
+                series: Series {
+                    text: header.join(",") + "\n",
+                    header: header.iter().map(|h| h.to_string()).collect(),
+                },
+                pvd: Vec::new(),
+                run_stats: StepStats::default(),
+                last: StepStats::default(),
+                max_density_error: 0.0,
+                settle_max_v: 0.0,
+                settled: analysis::HydrostaticProfile::default(),
+                pending,
+                next_out: 0.0,
+                frame: 0,
+                substrate_t_max: 0.0,
+                interface_t_max: 0.0,
+                wall_heat: 0.0,
+                injected: 0.0,
+                stefan_worst: 0.0,
+                turning,
+                enthalpy_0: total_enthalpy(&solver),
+                substrate_h0: solver
+                    .substrate
+                    .as_ref()
+                    .map_or(0.0, |s| s.total_enthalpy()),
+                spread: None,
+                wall_before: 0.0,
+                unconverged_streak: 0,
+                checkpoint_seconds: 0.0,
+                checkpoints_written: 0,
+            }
+        }
+    };
+    if st.series.header.len() != header.len() {
+        return Err(RunError::Setup(
+            "checkpoint: its series columns differ from the case's".into(),
+        ));
+    }
     let mut reported = -1i64;
     let eps = 1e-9 * case.end_time;
+    let mut last_checkpoint = Instant::now();
+    let pvd_paths = Pvd {
+        frames: opts.frames,
+        substrate,
+    };
     loop {
         let t = solver.time();
-        if t >= next_out - eps {
+        if t >= st.next_out - eps {
+            let last = &st.last;
             let compression = analysis::max_compression(&solver);
-            max_density_error = max_density_error.max(compression);
+            st.max_density_error = st.max_density_error.max(compression);
             let mut row = vec![
                 t,
                 solver.steps() as f64,
@@ -282,7 +303,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 let temp = &solver.particles.temperature;
                 row.extend([
                     last.mean_heat_substeps(),
-                    wall_heat,
+                    st.wall_heat,
                     total_enthalpy(&solver),
                     temp.iter().copied().fold(f64::INFINITY, f64::min),
                     temp.iter().copied().fold(f64::NEG_INFINITY, f64::max),
@@ -293,10 +314,11 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     .filter(|&k| sub.conducts(k))
                     .map(|k| sub.temperature[k])
                     .fold(f64::NEG_INFINITY, f64::max);
-                substrate_t_max = substrate_t_max.max(t_max);
-                interface_t_max =
-                    interface_t_max.max(analysis::interface_temperature(&solver, case));
-                row.extend([t_max, sub.total_enthalpy() - substrate_h0]);
+                st.substrate_t_max = st.substrate_t_max.max(t_max);
+                st.interface_t_max = st
+                    .interface_t_max
+                    .max(analysis::interface_temperature(&solver, case));
+                row.extend([t_max, sub.total_enthalpy() - st.substrate_h0]);
             }
             if solidification {
                 row.push(analysis::solid_fraction(&solver));
@@ -309,7 +331,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     Some(s) => {
                         let (front, exact) = (s.front(&solver), s.exact(t));
                         if t >= 0.5 * case.end_time - eps {
-                            stefan_worst = stefan_worst.max((front / exact - 1.0).abs());
+                            st.stefan_worst = st.stefan_worst.max((front / exact - 1.0).abs());
                         }
                         row.extend([front, exact])
                     }
@@ -336,56 +358,115 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             }
             assert_eq!(
                 row.len(),
-                series.header.len(),
+                st.series.header.len(),
                 "series row and header differ"
             );
-            series.row(&row);
+            st.series.row(&row);
             if let Some(p) = &opts.progress {
                 let secs = wall.elapsed().as_secs_f64();
                 p.report(t, case.end_time, solver.steps(), secs, &mut reported);
             }
             if opts.frames {
-                let name = format!("{frame:05}.vtu");
+                let name = format!("{:05}.vtu", st.frame);
                 write_frame(&solver, &frames_dir.join(&name), heat)?;
                 if substrate {
                     write_substrate(&solver, &substrate_dir.join(&name))?;
                 }
-                pvd.push(PvdEntry {
-                    time: t,
-                    file: format!("frames/{name}"),
-                });
+                st.pvd.push((t, format!("frames/{name}")));
             }
-            frame += 1;
-            last = StepStats::default();
-            next_out = frame as f64 * case.output_interval;
+            st.frame += 1;
+            st.last = StepStats::default();
+            st.next_out = st.frame as f64 * case.output_interval;
         }
         if t >= case.end_time - eps {
             break;
         }
+        // Between steps: a checkpoint when one is due or an interrupt asks for one.
+        let interrupted = crate::interrupt::requested();
+        let due = opts
+            .checkpoint_every
+            .is_some_and(|every| last_checkpoint.elapsed().as_secs_f64() >= every);
+        if solver.steps() > 0 && (due || interrupted) {
+            let t0 = Instant::now();
+            st.checkpoints_written += 1;
+            st.spread = spread.as_ref().map(|s| s.save());
+            st.wall_before += wall.elapsed().as_secs_f64();
+            let payload = (&stamp, &st, solver.checkpoint());
+            let written = crate::checkpoint::write(&checkpoints, &payload);
+            st.wall_before -= wall.elapsed().as_secs_f64();
+            st.spread = None;
+            written.map_err(|e| RunError::io(&checkpoints, e))?;
+            pvd_paths.write_partial(&st, &opts.out)?;
+            st.checkpoint_seconds += t0.elapsed().as_secs_f64();
+            last_checkpoint = Instant::now();
+        }
+        if interrupted {
+            pvd_paths.write_partial(&st, &opts.out)?;
+            return Err(RunError::Interrupted(format!(
+                "interrupted at step {}, t = {:e} s; {}",
+                solver.steps(),
+                solver.time(),
+                if solver.steps() > 0 {
+                    format!(
+                        "checkpoint written in {}: continue with --resume",
+                        checkpoints.display()
+                    )
+                } else {
+                    "before the first step: nothing to resume".to_string()
+                }
+            )));
+        }
         // Bodies released by now join before the step.
-        while let Some(&k) = pending.first() {
+        while let Some(&k) = st.pending.first() {
             if case.fluid[k].release_time() > t + eps {
                 break;
             }
-            pending.remove(0);
-            injected += release(case, &mut solver, k, r)?;
+            st.pending.remove(0);
+            st.injected += release(case, &mut solver, k, r)?;
         }
-        let cap = next_out.min(case.end_time) - t;
-        let info = solver
+        let cap = st.next_out.min(case.end_time) - t;
+        let stepped = solver
             .step_capped(cap)
-            .map_err(|e| RunError::Solver(e.to_string()))?;
-        crate::diagnose::check(&solver, &info).map_err(RunError::Solver)?;
-        last.add(&info);
-        run_stats.add(&info);
-        wall_heat += info.stages.iter().map(|(_, r)| r.wall_heat).sum::<f64>();
+            .map_err(|e| e.to_string())
+            .and_then(|info| {
+                crate::diagnose::check(&solver, &info)?;
+                Ok(info)
+            });
+        let info = match stepped {
+            Ok(info) => info,
+            Err(why) => {
+                pvd_paths.write_partial(&st, &opts.out)?;
+                return Err(RunError::Solver(format!(
+                    "{why}\n(series.csv and frames up to t = {:e} s and the last checkpoint \
+                     are kept)",
+                    t
+                )));
+            }
+        };
+        st.last.add(&info);
+        st.run_stats.add(&info);
+        let unconverged = !info.density.converged || info.stages.iter().any(|(_, r)| r.unconverged);
+        st.unconverged_streak = if unconverged {
+            st.unconverged_streak + 1
+        } else {
+            0
+        };
+        if let Err(why) =
+            crate::diagnose::check_run(&solver, &case.solver, st.unconverged_streak, &info)
+        {
+            pvd_paths.write_partial(&st, &opts.out)?;
+            return Err(RunError::Solver(why));
+        }
+        st.wall_heat += info.stages.iter().map(|(_, r)| r.wall_heat).sum::<f64>();
         if let Some(Analysis::OscillatingDroplet {}) = case.analysis {
-            turning.add(solver.time(), analysis::deformation(&solver));
+            st.turning
+                .add(solver.time(), analysis::deformation(&solver));
         }
         if let Some(Analysis::Hydrostatic { settle_time }) = case.analysis {
             // Every step of the settled period counts, not only output times.
             if solver.time() >= settle_time - eps {
-                settle_max_v = settle_max_v.max(analysis::max_speed(&solver));
-                settled.add(&solver, &column, g);
+                st.settle_max_v = st.settle_max_v.max(analysis::max_speed(&solver));
+                st.settled.add(&solver, &column, g);
             }
         }
     }
@@ -402,33 +483,42 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     metrics.insert("steps".into(), solver.steps() as f64);
     metrics.insert("particle_radius".into(), solver.params().particle_radius);
     metrics.insert("sim_time".into(), solver.time());
-    metrics.insert("max_density_error".into(), max_density_error);
-    metrics.insert("pressure_iterations_mean".into(), run_stats.mean_pressure());
+    metrics.insert("max_density_error".into(), st.max_density_error);
+    metrics.insert(
+        "pressure_iterations_mean".into(),
+        st.run_stats.mean_pressure(),
+    );
     metrics.insert(
         "divergence_iterations_mean".into(),
-        run_stats.mean_divergence(),
+        st.run_stats.mean_divergence(),
     );
-    metrics.insert("unconverged_steps".into(), run_stats.unconverged as f64);
+    metrics.insert("unconverged_steps".into(), st.run_stats.unconverged as f64);
     metrics.insert("escaped_particles".into(), solver.escaped as f64);
-    metrics.insert("dt_clamped_steps".into(), run_stats.clamped as f64);
+    metrics.insert("dt_clamped_steps".into(), st.run_stats.clamped as f64);
     if solidification {
         metrics.insert("solid_fraction".into(), analysis::solid_fraction(&solver));
     }
     if let Some(sub) = &solver.substrate {
         metrics.insert("substrate_particles".into(), sub.count() as f64);
-        metrics.insert("substrate_temperature_max".into(), substrate_t_max);
-        metrics.insert("max_interface_temperature".into(), interface_t_max);
-        metrics.insert("substrate_heat".into(), sub.total_enthalpy() - substrate_h0);
+        metrics.insert("substrate_temperature_max".into(), st.substrate_t_max);
+        metrics.insert("max_interface_temperature".into(), st.interface_t_max);
+        metrics.insert(
+            "substrate_heat".into(),
+            sub.total_enthalpy() - st.substrate_h0,
+        );
     }
     if heat {
-        metrics.insert("heat_substeps_mean".into(), run_stats.mean_heat_substeps());
-        metrics.insert("wall_heat".into(), wall_heat);
+        metrics.insert(
+            "heat_substeps_mean".into(),
+            st.run_stats.mean_heat_substeps(),
+        );
+        metrics.insert("wall_heat".into(), st.wall_heat);
         // Energy account: enthalpy now plus heat given to held walls against the start and
         // what released bodies brought.
-        let balance = total_enthalpy(&solver) + wall_heat - enthalpy_0 - injected;
+        let balance = total_enthalpy(&solver) + st.wall_heat - st.enthalpy_0 - st.injected;
         metrics.insert(
             "enthalpy_balance_error".into(),
-            (balance / enthalpy_0).abs(),
+            (balance / st.enthalpy_0).abs(),
         );
     }
     match case.analysis {
@@ -440,7 +530,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             metrics.insert("stefan_front".into(), front);
             metrics.insert("stefan_front_exact".into(), exact);
             metrics.insert("stefan_front_error_end".into(), (front / exact - 1.0).abs());
-            metrics.insert("stefan_front_error".into(), stefan_worst);
+            metrics.insert("stefan_front_error".into(), st.stefan_worst);
             metrics.insert("stefan_number".into(), s.stefan_number);
         }
         Some(Analysis::ContactTemperature { .. }) => {
@@ -462,8 +552,8 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             metrics.insert("conduction_order_coarse".into(), (e4 / e2).log2());
         }
         Some(Analysis::Hydrostatic { .. }) => {
-            metrics.insert("hydrostatic_pressure_error".into(), settled.error());
-            metrics.insert("max_velocity".into(), settle_max_v);
+            metrics.insert("hydrostatic_pressure_error".into(), st.settled.error());
+            metrics.insert("max_velocity".into(), st.settle_max_v);
         }
         Some(Analysis::DamBreak {}) => {
             metrics.insert("front_x".into(), analysis::front_x(&solver));
@@ -499,12 +589,12 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             metrics.insert("oscillation_period_rayleigh".into(), rayleigh);
             metrics.insert(
                 "oscillation_turning_points".into(),
-                turning.times.len() as f64,
+                st.turning.times.len() as f64,
             );
-            for (k, t) in turning.times.iter().enumerate().take(3) {
+            for (k, t) in st.turning.times.iter().enumerate().take(3) {
                 metrics.insert(format!("oscillation_turning_point_{k}"), *t);
             }
-            if let Some(t) = turning.period() {
+            if let Some(t) = st.turning.period() {
                 metrics.insert("oscillation_period".into(), t);
                 metrics.insert(
                     "oscillation_period_error".into(),
@@ -527,30 +617,57 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         metrics.insert(format!("time_{name}"), secs);
     }
     metrics.insert("threads".into(), rayon::current_num_threads() as f64);
+    metrics.insert("time_checkpoint".into(), st.checkpoint_seconds);
+    metrics.insert("checkpoints_written".into(), st.checkpoints_written as f64);
 
-    let series_path = opts.out.join("series.csv");
-    write_atomic(&series_path, series.text.as_bytes())
-        .map_err(|e| RunError::io(&series_path, e))?;
-    if opts.frames {
-        let p = opts.out.join("frames.pvd");
-        write_pvd(&p, &pvd).map_err(|e| RunError::io(&p, e))?;
-        if substrate {
-            let entries: Vec<PvdEntry> = pvd
-                .iter()
-                .map(|e| PvdEntry {
-                    time: e.time,
-                    file: e.file.replacen("frames/", "substrate/", 1),
-                })
-                .collect();
-            let p = opts.out.join("substrate.pvd");
-            write_pvd(&p, &entries).map_err(|e| RunError::io(&p, e))?;
-        }
-    }
-    metrics.insert("wall_seconds".into(), wall.elapsed().as_secs_f64());
+    pvd_paths.write_partial(&st, &opts.out)?;
+    metrics.insert(
+        "wall_seconds".into(),
+        st.wall_before + wall.elapsed().as_secs_f64(),
+    );
     let json = serde_json::to_string_pretty(&metrics).expect("metrics serialise") + "\n";
     let mp = opts.out.join("metrics.json");
     write_atomic(&mp, json.as_bytes()).map_err(|e| RunError::io(&mp, e))?;
+    // The run is complete: its checkpoints are no longer needed.
+    if checkpoints.exists() {
+        std::fs::remove_dir_all(&checkpoints).map_err(|e| RunError::io(&checkpoints, e))?;
+    }
     Ok(RunSummary { metrics })
+}
+
+/// Which collections a run writes beside `series.csv`.
+struct Pvd {
+    frames: bool,
+    substrate: bool,
+}
+
+impl Pvd {
+    /// Writes `series.csv` and the frame collections as they stand (at checkpoints, at a
+    /// stop and at the end), each atomically.
+    fn write_partial(&self, st: &RunState, out: &Path) -> Result<(), RunError> {
+        let series_path = out.join("series.csv");
+        write_atomic(&series_path, st.series.text.as_bytes())
+            .map_err(|e| RunError::io(&series_path, e))?;
+        if !self.frames {
+            return Ok(());
+        }
+        let entries = |folder: &str| -> Vec<PvdEntry> {
+            st.pvd
+                .iter()
+                .map(|(time, file)| PvdEntry {
+                    time: *time,
+                    file: file.replacen("frames/", folder, 1),
+                })
+                .collect()
+        };
+        let p = out.join("frames.pvd");
+        write_pvd(&p, &entries("frames/")).map_err(|e| RunError::io(&p, e))?;
+        if self.substrate {
+            let p = out.join("substrate.pvd");
+            write_pvd(&p, &entries("substrate/")).map_err(|e| RunError::io(&p, e))?;
+        }
+        Ok(())
+    }
 }
 
 /// Adds fluid body `k` of `case` to the solver (particle radius r), with its temperature
@@ -598,190 +715,8 @@ fn kinematic_viscosities(case: &Case) -> Vec<f64> {
 
 /// Metric keys that measure the machine, not the physics (excluded from determinism checks).
 pub fn is_timing_key(key: &str) -> bool {
-    key == "wall_seconds" || key == "threads" || key.starts_with("time_")
-}
-
-/// Solver statistics over a span of steps (since the last output row, or the whole run).
-#[derive(Default)]
-struct StepStats {
-    steps: u64,
-    pressure: u64,
-    divergence: u64,
-    viscosity: u64,
-    /// Largest relative residual of the viscosity CG.
-    viscosity_residual: f64,
-    unconverged: u64,
-    clamped: u64,
-    heat_substeps: u64,
-    dt: f64,
-    avg_density_error: f64,
-}
-
-impl StepStats {
-    fn add(&mut self, info: &splat_solver::pipeline::StepInfo) {
-        self.steps += 1;
-        self.pressure += info.density.iterations as u64;
-        self.divergence += info.divergence.iterations as u64;
-        self.unconverged += u64::from(!info.density.converged);
-        self.clamped += u64::from(info.dt_clamped);
-        for (_, r) in info.stages.iter().filter(|(n, _)| *n == "brookshaw1985") {
-            self.heat_substeps += r.iterations as u64;
-        }
-        for (_, r) in info.stages.iter().filter(|(n, _)| *n == "weiler2018") {
-            self.viscosity += r.iterations as u64;
-            self.viscosity_residual = self.viscosity_residual.max(r.residual);
-        }
-        self.dt = info.dt;
-        self.avg_density_error = info.density.avg_error;
-    }
-    fn mean_pressure(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.pressure as f64 / self.steps as f64
-        }
-    }
-    fn mean_heat_substeps(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.heat_substeps as f64 / self.steps as f64
-        }
-    }
-    fn mean_viscosity(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.viscosity as f64 / self.steps as f64
-        }
-    }
-    fn mean_divergence(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.divergence as f64 / self.steps as f64
-        }
-    }
-}
-
-fn write_frame(solver: &Solver, path: &Path, heat: bool) -> Result<(), RunError> {
-    let p = &solver.particles;
-    let phase: Vec<u8> = p.phase.iter().map(|&ph| ph as u8).collect();
-    let material: Vec<u32> = p.material.iter().map(|&m| m as u32).collect();
-    let mut fields = vec![
-        Field {
-            name: "velocity",
-            data: FieldData::Vec3(&p.v),
-        },
-        Field {
-            name: "density",
-            data: FieldData::F64(&p.density),
-        },
-        Field {
-            name: "pressure",
-            data: FieldData::F64(&p.pressure),
-        },
-        Field {
-            name: "mass",
-            data: FieldData::F64(&p.mass),
-        },
-        Field {
-            name: "phase",
-            data: FieldData::U8(&phase),
-        },
-        Field {
-            name: "material",
-            data: FieldData::U32(&material),
-        },
-        Field {
-            name: "id",
-            data: FieldData::U32(&p.id),
-        },
-    ];
-    if heat {
-        fields.push(Field {
-            name: "temperature",
-            data: FieldData::F64(&p.temperature),
-        });
-        fields.push(Field {
-            name: "enthalpy",
-            data: FieldData::F64(&p.enthalpy),
-        });
-    }
-    write_vtu(path, &p.x, &fields).map_err(|e| RunError::io(path, e))
-}
-
-/// Enthalpy of the fluid and of every substrate particle [J].
-fn total_enthalpy(solver: &Solver) -> f64 {
-    solver.particles.total_enthalpy()
-        + solver
-            .substrate
-            .as_ref()
-            .map_or(0.0, |s| s.total_enthalpy())
-}
-
-/// The substrate particles with their temperature and enthalpy.
-fn write_substrate(solver: &Solver, path: &Path) -> Result<(), RunError> {
-    let Some(s) = &solver.substrate else {
-        return Ok(());
-    };
-    let keep: Vec<usize> = (0..s.substrate.len()).filter(|&k| s.conducts(k)).collect();
-    let x: Vec<_> = keep.iter().map(|&k| solver.boundary.x()[k]).collect();
-    let t: Vec<f64> = keep.iter().map(|&k| s.temperature[k]).collect();
-    let h: Vec<f64> = keep.iter().map(|&k| s.enthalpy[k]).collect();
-    let held: Vec<u8> = keep.iter().map(|&k| s.held[k] as u8).collect();
-    let fields = [
-        Field {
-            name: "temperature",
-            data: FieldData::F64(&t),
-        },
-        Field {
-            name: "enthalpy",
-            data: FieldData::F64(&h),
-        },
-        Field {
-            name: "held",
-            data: FieldData::U8(&held),
-        },
-    ];
-    write_vtu(path, &x, &fields).map_err(|e| RunError::io(path, e))
-}
-
-fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunError> {
-    let b = &solver.boundary;
-    let wall: Vec<u32> = b.wall.iter().map(|&w| w as u32).collect();
-    let fields = [
-        Field {
-            name: "volume",
-            data: FieldData::F64(&b.volume),
-        },
-        Field {
-            name: "wall",
-            data: FieldData::U32(&wall),
-        },
-    ];
-    write_vtu(path, b.x(), &fields).map_err(|e| RunError::io(path, e))
-}
-
-/// `profiles.csv`: t [s], z [m], mean temperature [K] and particle count per layer of the
-/// vertical profiles through the splat centre.
-fn write_profiles(path: &Path, rows: &[[f64; 4]]) -> Result<(), RunError> {
-    let mut text = String::from("t,z,temperature,particles\n");
-    for r in rows {
-        text.push_str(&format!("{:e},{:e},{:e},{}\n", r[0], r[1], r[2], r[3]));
-    }
-    write_atomic(path, text.as_bytes()).map_err(|e| RunError::io(path, e))
-}
-
-/// `snapshots.csv`: t [s], x, y, z [m], temperature [K], kind (0 splat, 1 other deposit,
-/// 2 in flight, 3 substrate section) of the particles at the profile times and the end.
-fn write_snapshots(path: &Path, rows: &[[f64; 6]]) -> Result<(), RunError> {
-    let mut text = String::from("t,x,y,z,temperature,kind\n");
-    for r in rows {
-        text.push_str(&format!(
-            "{:e},{:e},{:e},{:e},{:.1},{}\n",
-            r[0], r[1], r[2], r[3], r[4], r[5]
-        ));
-    }
-    write_atomic(path, text.as_bytes()).map_err(|e| RunError::io(path, e))
+    key == "wall_seconds"
+        || key == "threads"
+        || key == "checkpoints_written"
+        || key.starts_with("time_")
 }
