@@ -79,11 +79,14 @@ pub fn check_run(
             "the density solve (solver.max_iterations)"
         };
         let (i, v) = fastest(solver).unwrap_or((0, f64::NAN));
+        let x = solver.particles.x.get(i).copied().unwrap_or_default();
         return Err(format!(
             "not converging at step {step}, t = {t:e} s: {which} ended at its iteration cap \
              unconverged for {unconverged_streak} steps in a row (solver.max_unconverged_steps \
-             = {cap}); fastest particle {i} at {v:.3e} m/s; hint: lower solver.cfl_factor, or \
-             raise the iteration cap if the residual is falling"
+             = {cap}); velocity {v:.3e} m/s at particle {i} at ({:e}, {:e}, {:e}) m (the \
+             fastest); hint: lower solver.cfl_factor, or raise the iteration cap if the \
+             residual is falling",
+            x.x, x.y, x.z
         ));
     }
     let n = solver.particles.len();

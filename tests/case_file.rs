@@ -384,6 +384,21 @@ fn out_of_range_values() {
         ),
         ("cfl_factor = 0.4", "cfl_factor = 1.5", "solver.cfl_factor"),
         ("cfl_factor = 0.4", "cfl_factor = 0.0", "solver.cfl_factor"),
+        (
+            "cfl_factor = 0.4",
+            "cfl_factor = 0.4\nmax_escaped_fraction = 0.0",
+            "solver.max_escaped_fraction",
+        ),
+        (
+            "cfl_factor = 0.4",
+            "cfl_factor = 0.4\nmax_escaped_fraction = 1.5",
+            "solver.max_escaped_fraction",
+        ),
+        (
+            "cfl_factor = 0.4",
+            "cfl_factor = 0.4\nmax_unconverged_steps = -1",
+            "solver.max_unconverged_steps",
+        ),
         ("dt_min = 1e-12", "dt_min = 0.0", "solver.dt_min"),
         ("dt_max = 1e-3", "dt_max = 1e-13", "solver.dt_max"),
         ("dt_initial = 1e-4", "dt_initial = 1.0", "solver.dt_initial"),
