@@ -131,9 +131,9 @@ pub fn coating(
     }
 }
 
-/// Fraction of the undercut cavity volume (pocket space below the height field) of the
-/// pockets whose centre lies under `footprint` cells that the splat's material fills,
-/// sampled at spacing s / 2; None when no pocket lies under the footprint.
+/// Fraction of the undercut cavity volume under the footprint (pocket space below the
+/// height field, in columns of `footprint` cells) that the splat's material fills, sampled
+/// at spacing s / 2; None when no cavity lies under the footprint.
 pub fn undercut_fill(
     surface: &RoughSurface,
     colour: &Colour,
@@ -144,13 +144,6 @@ pub fn undercut_fill(
     let d = 0.5 * s;
     let (mut cavity, mut filled) = (0usize, 0usize);
     for p in &surface.pockets {
-        let key = (
-            (p.centre.x / cell).floor() as i64,
-            (p.centre.y / cell).floor() as i64,
-        );
-        if !footprint.cells.contains(&key) {
-            continue;
-        }
         let a = p.semi_axes;
         let m = [a.x, a.y, a.z].map(|v| (v / d).ceil() as i64);
         for k in -m[2]..=m[2] {
@@ -163,6 +156,10 @@ pub fn undercut_fill(
                     let q = p.centre + o;
                     if q.z >= surface.field.height(q.x, q.y) {
                         continue; // open air above the height field, not a cavity
+                    }
+                    let key = ((q.x / cell).floor() as i64, (q.y / cell).floor() as i64);
+                    if !footprint.cells.contains(&key) {
+                        continue;
                     }
                     cavity += 1;
                     if colour.inside(&q) {
@@ -272,6 +269,13 @@ mod tests {
         let top: Vec<usize> = (0..layer).collect();
         let empty = undercut_fill(&surf, &Colour::new(&x, &v, &top, kernel), &fp, s).unwrap();
         assert!(empty < 0.3, "empty pocket reads {empty}");
+        // A footprint over the pocket's edge but not its centre counts the cavity under it.
+        let edge = super::super::footprint::Footprint::of(
+            x[..layer].iter().filter(|p| p.x < 18.0).map(|p| [p.x, p.y]),
+            s,
+        );
+        let part = undercut_fill(&surf, &Colour::new(&x, &v, &all, kernel), &edge, s);
+        assert!(part.is_some_and(|f| f > 0.8), "{part:?}");
         // No pocket under an empty footprint.
         let none = super::super::footprint::Footprint::default();
         assert!(undercut_fill(&surf, &Colour::new(&x, &v, &all, kernel), &none, s).is_none());

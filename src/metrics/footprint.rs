@@ -22,6 +22,27 @@ impl Footprint {
         Self { cell, cells }
     }
 
+    /// The morphological closing with the 3 x 3 square (dilation, then erosion): fills the
+    /// gaps of one or two cells that a lamella about one particle thick leaves between
+    /// its particles on a raster at particle spacing, which would otherwise count as holes
+    /// (area lost, and their edges as perimeter); real holes and gaps wider than two cells
+    /// stay, and nothing outside the outline's concave corners is added.
+    pub fn closed(&self) -> Self {
+        let ring = |(i, j): (i64, i64)| {
+            (-1..=1).flat_map(move |di| (-1..=1).map(move |dj| (i + di, j + dj)))
+        };
+        let dilated: BTreeSet<(i64, i64)> = self.cells.iter().flat_map(|&c| ring(c)).collect();
+        let cells = dilated
+            .iter()
+            .copied()
+            .filter(|&c| ring(c).all(|n| dilated.contains(&n)))
+            .collect();
+        Self {
+            cell: self.cell,
+            cells,
+        }
+    }
+
     /// Area [m^2].
     pub fn area(&self) -> f64 {
         self.cells.len() as f64 * self.cell * self.cell
@@ -150,5 +171,52 @@ mod tests {
             1.0,
         );
         assert!(star.circularity() < 0.75 * c, "{}", star.circularity());
+    }
+
+    /// A disk whose raster misses 30 % of its cells (a one-particle lamella on a raster at
+    /// particle spacing) reads as a sieve; closed, it is the disk again. Separate disks and
+    /// a hole wider than two cells stay as they are.
+    #[test]
+    fn closing_fills_sampling_gaps_only() {
+        let d = disk(40.0, 1.0);
+        let sieve = Footprint {
+            cell: 1.0,
+            cells: d
+                .cells
+                .iter()
+                .copied()
+                .filter(|&(i, j)| {
+                    let h = hash(i, j);
+                    h % 10 >= 3
+                })
+                .collect(),
+        };
+        assert!(sieve.circularity() < 0.2, "{}", sieve.circularity());
+        let closed = sieve.closed();
+        assert!(closed.circularity() > 0.9, "{}", closed.circularity());
+        assert!((closed.area() / d.area() - 1.0).abs() < 0.02);
+        assert!(closed.cells.is_superset(&sieve.cells));
+        // Two disks 4 cells apart, one with a 5-cell hole: unchanged by the closing.
+        let mut two = disk(10.0, 1.0).cells;
+        two.extend(disk(10.0, 1.0).cells.iter().map(|&(i, j)| (i + 25, j)));
+        two.retain(|&(i, j)| (i - 25) * (i - 25) + j * j > 6);
+        let two = Footprint {
+            cell: 1.0,
+            cells: two,
+        };
+        let c = two.closed();
+        assert_eq!(
+            c.cells.len(),
+            two.cells.len(),
+            "{:?}",
+            c.cells.difference(&two.cells)
+        );
+    }
+
+    fn hash(i: i64, j: i64) -> u64 {
+        let mut x = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (j as u64);
+        x ^= x >> 31;
+        x = x.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        x ^ (x >> 29)
     }
 }

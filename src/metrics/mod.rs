@@ -113,7 +113,8 @@ impl SpreadTracker {
         let p = &solver.particles;
         let deposited: Vec<bool> = p.phase.iter().map(|&ph| ph != Phase::Escaped).collect();
         let members = contacting(&p.x, &deposited, |x| self.surface.height(x), self.s);
-        let fp = footprint::Footprint::of(members.iter().map(|&i| [p.x[i].x, p.x[i].y]), self.s);
+        let fp = footprint::Footprint::of(members.iter().map(|&i| [p.x[i].x, p.x[i].y]), self.s)
+            .closed();
         (members, fp)
     }
 

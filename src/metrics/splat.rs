@@ -95,14 +95,15 @@ pub fn splat(
     };
     let total: f64 = mass.iter().sum();
     let in_splat: f64 = members.iter().map(|&k| mass[idx[k]]).sum();
-    let footprint = Footprint::of(members.iter().map(|&k| [pts[k].x, pts[k].y]), s);
+    let footprint = Footprint::of(members.iter().map(|&k| [pts[k].x, pts[k].y]), s).closed();
     let contact = Footprint::of(
         members
             .iter()
             .filter(|&&k| h[k] < CONTACT * s)
             .map(|&k| [pts[k].x, pts[k].y]),
         s,
-    );
+    )
+    .closed();
     let mut hs: Vec<f64> = members.iter().map(|&k| h[k]).collect();
     hs.sort_unstable_by(f64::total_cmp);
     let height = hs
