@@ -378,3 +378,44 @@ fn reproduce_resume_continues_checkpointed_cases_and_keeps_finished_ones() {
         before
     );
 }
+
+/// Ctrl-C during `splat reproduce`: the running case checkpoints, the reproduction stops
+/// with exit 130 pointing at `reproduce --resume`, which then finishes that case.
+#[test]
+fn interrupted_reproduce_stops_and_resumes() {
+    let d = scratch("reproduce-interrupted");
+    let args = |resume: bool| {
+        let mut c = splat();
+        c.args([
+            "reproduce",
+            "--level",
+            "smoke",
+            "--only",
+            "preheated_300K",
+            "--no-verification",
+            "--out",
+        ])
+        .arg(&d);
+        if resume {
+            c.arg("--resume");
+        }
+        c
+    };
+    let mut child = args(false)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for(&mut child, "its second frame", || {
+        d.join("preheated_300K/frames/00001.vtu").exists()
+    });
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("reproduce --resume"), "{err}");
+    assert!(!checkpoints(&d.join("preheated_300K")).is_empty());
+    let o = args(true).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("resuming from"), "{err}");
+    assert!(d.join("preheated_300K/metrics.json").exists(), "{err}");
+}
