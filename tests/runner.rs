@@ -317,7 +317,7 @@ fn run_smoke(
 }
 
 /// Issue 3: a cube in zero gravity becomes a sphere under CSF surface tension (sphericity
-/// 0.80 at the start, measured 1.014 at 0.4 s; target > 0.95).
+/// 0.80 at the start, measured 1.020 at 0.4 s, 1.011 at the coarse level; target > 0.95).
 #[test]
 fn cube_relaxes_to_a_sphere() {
     let (out, m) = run_smoke("cases/verification/cube_to_sphere.toml", "cube");
@@ -327,16 +327,54 @@ fn cube_relaxes_to_a_sphere() {
     assert!(end > 0.95, "sphericity {end}");
 }
 
-/// Issue 3: a stretched droplet oscillates with Rayleigh's mode-2 period within 10 %.
-/// Ignored although it now passes at 0.0673 s (4.3 %): CSF noise carries 30 times the
-/// oscillation's kinetic energy, and the period moves from 0.038 s to 0.069 s with the
-/// DFSPH warm-start band alone, so a pass here proves nothing yet (README, Known limitations).
+/// Issue 3: a stretched droplet oscillates with Rayleigh's mode-2 period within 10 %
+/// (measured 0.0658 s against 0.0703 s: 0.063; 0.066 at the coarse level), and the
+/// oscillation is clean: no later excursion exceeds the initial deformation (the CSF
+/// force pumped energy in before its colour gradient was averaged: 0.108 grew to 0.31).
 #[test]
-#[ignore = "open: CSF noise dominates the mode-2 signal (README, Known limitations)"]
 fn droplet_oscillates_with_the_rayleigh_period() {
-    let (_, m) = run_smoke("cases/verification/oscillating_droplet.toml", "osc");
+    let (out, m) = run_smoke("cases/verification/oscillating_droplet.toml", "osc");
     let e = m["oscillation_period_error"].as_f64().unwrap();
     assert!(e < 0.1, "oscillation_period_error {e}");
+    let d = series(&out, "deformation");
+    let d0 = d[0].1.abs();
+    let later = d
+        .iter()
+        .filter(|(t, _)| *t > 0.035)
+        .map(|(_, v)| v.abs())
+        .fold(0.0, f64::max);
+    assert!(
+        later < d0,
+        "deformation {later} after half a period, {d0} at the start"
+    );
+}
+
+/// Issue 3: the same droplet unstretched stays at rest: over the second half of the run
+/// its kinetic energy averages under 5 % of the stretched droplet's mode-2 energy
+/// sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975). Measured 7e-8 J; with the raw colour
+/// gradient's normals the droplet boiled at 1.5e-4 J.
+#[test]
+fn droplet_at_rest_stays_at_rest() {
+    let dir = scratch("rest");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = "cases/verification/oscillating_droplet.toml";
+    let text = std::fs::read_to_string(case).unwrap();
+    let from = "stretch = [1.1, 0.953462589, 0.953462589]";
+    assert!(text.contains(from));
+    let modified = dir.join("case.toml");
+    std::fs::write(
+        &modified,
+        text.replacen(from, "stretch = [1.0, 1.0, 1.0]", 1),
+    )
+    .unwrap();
+    let (out, _) = run_smoke(modified.to_str().unwrap(), "rest_out");
+    let ke: Vec<f64> = series(&out, "kinetic_energy")
+        .into_iter()
+        .filter(|(t, _)| *t >= 0.06)
+        .map(|(_, v)| v)
+        .collect();
+    let mean = ke.iter().sum::<f64>() / ke.len() as f64;
+    assert!(mean < 0.05 * 4.8e-6, "kinetic energy {mean} J at rest");
 }
 
 /// Issue 3: the seed's droplet on a free-slip wall spreads (smoke level: spread factor

@@ -15,10 +15,13 @@ use splat_solver::state::ParticleSet;
 
 #[test]
 fn flat_surface_delta_of_the_cubic_spline() {
-    // Only the top layer has a colour gradient; its integral is about half the unit jump.
+    // On the rest lattice only the top layer has a raw colour gradient (|g| h = 1.02);
+    // the Shepard average spreads it over two layers (|m| h = 0.84 and 0.153), and the
+    // integral is about half the unit jump: 0.4966 (an independent layer sum in Python
+    // gave 0.4966; 0.5100 for the raw gradient).
     for h in [1e-6, 1.0] {
         let d = flat_surface_delta(&Kernel::new(KernelKind::CubicSpline, h));
-        assert!((d - 0.5100).abs() < 1e-3, "{d}");
+        assert!((d - 0.4966).abs() < 1e-3, "{d}");
     }
 }
 

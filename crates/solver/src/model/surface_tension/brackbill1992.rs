@@ -6,19 +6,25 @@
 //! of M. Mueller, D. Charypar and M. Gross, "Particle-based fluid simulation for interactive
 //! applications", SCA 2003, 154-159 (colour c = 1 in the fluid, 0 outside).
 //!
-//! Per fluid particle: the colour gradient m_i = sum_j V_j grad W_ij (it points into the
-//! fluid, |m| is the smeared surface delta; walls count as fluid, so a wetted wall is no free
-//! surface). Where |m_i| h > `NORMAL_THRESHOLD` the particle is a surface particle with unit
-//! inward normal mh_i = m_i / |m_i|. The curvature is kappa_i = -div(mh) of the outward...
-//! i.e. kappa_i = sum_j V_j (mh_j - mh_i) . grad W_ij / (sum_j V_j x_ji . grad W_ij / 3)
-//! over surface neighbours, the divergence renormalised by the trace of the (deficient)
-//! moment matrix of those neighbours so that it is exact for a linear normal field
-//! (positive for a convex droplet). The acceleration is a_i = sigma kappa_i m_i /
-//! (rho_i delta_1), pointing into the fluid for kappa > 0. With the fluid alone carrying
-//! the colour, only the fluid half of the smeared interface exists: delta_1, the integral of
-//! |m| across a flat free surface of the rest lattice (computed from the kernel: 0.510 for
-//! the cubic spline at support 2 spacings), restores the unit integral of the delta. Being explicit, it limits the time step to
-//! dt < sqrt(rho dx^3 / (2 pi sigma)) (Brackbill et al., Eq. 63), which the stage reports.
+//! Per fluid particle: the colour gradient g_i = sum_j V_j grad W_ij (it points into the
+//! fluid; walls count as fluid, so a wetted wall is no free surface), then its Shepard
+//! average over the fluid neighbours m_i = sum_j V_j W_ij g_j / sum_j V_j W_ij (self
+//! included; splat's choice: on a lattice droplet the raw gradient's normals follow the
+//! staircase, and the force they give kept a sphere at rest boiling with 300 times the
+//! kinetic energy, see the README). Where |m_i| h > `NORMAL_THRESHOLD` the particle is a
+//! surface particle with unit inward normal mh_i = m_i / |m_i|. The curvature is
+//! kappa_i = -div(mh) = -2 sum_j V_j (mh_j - mh_i) . grad W_ij / (tr M_i - mh_i^T M_i mh_i)
+//! over surface neighbours, M_i = -sum_j V_j x_ij (x) grad W_ij their moment matrix: the
+//! divergence renormalised by the moment matrix's part tangential to the surface, so that
+//! it is exact for the normal field of a sphere, x / |x|, whether the neighbours lie in one
+//! shell or fill the support (normalising by tr M / 3 instead reads 3 / R on a shell of
+//! surface neighbours, 1.5 times the curvature). The acceleration is a_i = sigma kappa_i
+//! m_i / (rho_i delta_1), pointing into the fluid for kappa > 0. With the fluid alone
+//! carrying the colour, only the fluid half of the smeared interface exists: delta_1, the
+//! integral of |m| across a flat free surface of the rest lattice (computed from the
+//! kernel: 0.497 for the cubic spline at support 2 spacings), restores the unit integral of
+//! the delta. Being explicit, it limits the time step to dt < sqrt(rho dx^3 / (2 pi sigma))
+//! (Brackbill et al., Eq. 63), which the stage reports.
 
 use crate::Vec3;
 use crate::par;
@@ -42,32 +48,53 @@ pub struct Brackbill1992 {
     pub density: Vec<f64>,
     /// The flat-surface delta integral of the kernel ([`flat_surface_delta`]).
     pub delta_1: f64,
+    raw: Vec<Vec3>,
+    /// Whether |g_i| h exceeds the surface threshold.
+    above: Vec<bool>,
     m: Vec<Vec3>,
 }
 
 /// Integral of |m| across a flat free surface of the lattice of spacing h / 2 [-]: the sum
-/// over surface-parallel layers of |m_layer| times the spacing (layers below a support
-/// radius from the surface contribute nothing).
+/// over surface-parallel layers of |m_layer| (the Shepard-averaged colour gradient of the
+/// half-space lattice) times the spacing.
 pub fn flat_surface_delta(kernel: &crate::kernel::Kernel) -> f64 {
+    const LAYERS: usize = 8;
     let h = kernel.support_radius();
     let s = 0.5 * h;
-    let mut total = 0.0;
-    for layer in 0..3 {
-        let zi = -(0.5 + layer as f64) * s;
-        let mut mz = 0.0;
+    let z = |k: usize| -(0.5 + k as f64) * s;
+    // The sum over a lattice of layers `0..LAYERS` of f(offset, layer) around a point of
+    // layer `layer`, within the support.
+    let around = |layer: usize, f: &mut dyn FnMut(Vec3, usize)| {
         for i in -3i32..=3 {
             for j in -3i32..=3 {
-                for k in 0..8 {
-                    let zj = -(0.5 + k as f64) * s;
-                    let d = Vec3::new(i as f64 * s, j as f64 * s, zi - zj);
-                    let r = d.norm();
-                    if r > 0.0 {
-                        mz += s * s * s * d.z * kernel.grad_factor(r);
+                for k in 0..LAYERS {
+                    let d = Vec3::new(i as f64 * s, j as f64 * s, z(layer) - z(k));
+                    if d.norm() < h {
+                        f(d, k);
                     }
                 }
             }
         }
-        total += mz.abs() * s;
+    };
+    let mut raw = [0.0; LAYERS];
+    for (layer, g) in raw.iter_mut().enumerate() {
+        around(layer, &mut |d, _| {
+            let r = d.norm();
+            if r > 0.0 {
+                *g += s * s * s * d.z * kernel.grad_factor(r);
+            }
+        });
+    }
+    let mut total = 0.0;
+    // Layers deep enough to have a full support have no gradient; the first three carry it.
+    for layer in 0..3 {
+        let (mut acc, mut wsum) = (0.0, 0.0);
+        around(layer, &mut |d, k| {
+            let w = kernel.w(d.norm());
+            acc += w * raw[k];
+            wsum += w;
+        });
+        total += (acc / wsum).abs() * s;
     }
     total
 }
@@ -80,6 +107,8 @@ impl Brackbill1992 {
             sigma,
             density,
             delta_1: flat_surface_delta(kernel),
+            raw: Vec::new(),
+            above: Vec::new(),
             m: Vec::new(),
         }
     }
@@ -111,8 +140,8 @@ impl Stage for Brackbill1992 {
         let p = &*ctx.particles;
         let (d, nb, h) = (ctx.domain, ctx.neighbours, ctx.kernel.support_radius());
         let (bx, bvol) = (ctx.boundary.x(), &ctx.boundary.volume);
-        self.m.resize(p.len(), Vec3::zeros());
-        par::for_each(&mut self.m, |i, m| {
+        self.raw.resize(p.len(), Vec3::zeros());
+        par::for_each(&mut self.raw, |i, m| {
             *m = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {
                 return;
@@ -128,6 +157,35 @@ impl Stage for Brackbill1992 {
                 *m += d.delta(&p.x[i], &bx[k]) * (bvol[k] * gf);
             }
         });
+        let (raw, k) = (&self.raw, ctx.kernel);
+        self.above.resize(p.len(), false);
+        par::for_each(&mut self.above, |i, a| *a = raw[i].norm() * h > NORMAL_THRESHOLD);
+        let above = &self.above;
+        self.m.resize(p.len(), Vec3::zeros());
+        par::for_each(&mut self.m, |i, m| {
+            *m = Vec3::zeros();
+            if p.phase[i] != Phase::Fluid {
+                return;
+            }
+            // Where neither i nor any neighbour is above the threshold, the average is not
+            // either (a convex combination): i is no surface particle whichever it keeps.
+            let js = nb.fluid.of(i).0;
+            if !above[i] && !js.iter().any(|&j| above[j as usize]) {
+                *m = raw[i];
+                return;
+            }
+            let w0 = p.rest_volume[i] * k.w(0.0);
+            let (mut acc, mut wsum) = (raw[i] * w0, w0);
+            for &j in js {
+                let j = j as usize;
+                if p.phase[j] == Phase::Fluid {
+                    let w = p.rest_volume[j] * k.w(d.delta(&p.x[i], &p.x[j]).norm());
+                    acc += raw[j] * w;
+                    wsum += w;
+                }
+            }
+            *m = acc / wsum;
+        });
         let m = &self.m;
         let unit = |i: usize| -> Option<Vec3> {
             let n = m[i].norm();
@@ -142,7 +200,8 @@ impl Stage for Brackbill1992 {
                 return;
             }
             let (js, gs) = nb.fluid.of(i);
-            let (mut div, mut trace) = (0.0, 0.0);
+            // div: sum (mh_j - mh_i) . V_j grad W_ij; trace and normal: tr M and mh^T M mh.
+            let (mut div, mut trace, mut normal) = (0.0, 0.0, 0.0);
             for (&j, &gf) in js.iter().zip(gs) {
                 let j = j as usize;
                 let Some(mj) = unit(j) else { continue };
@@ -150,16 +209,18 @@ impl Stage for Brackbill1992 {
                 let g = xij * (p.rest_volume[j] * gf);
                 div += (mj - mi).dot(&g);
                 trace -= xij.dot(&g);
+                normal -= xij.dot(&mi) * g.dot(&mi);
             }
             // Too few surface neighbours (a third of a full support) give no usable
             // divergence: such particles get no CSF force.
-            if trace < MIN_TRACE {
+            let tangential = trace - normal;
+            if trace < MIN_TRACE || tangential <= 0.0 {
                 return;
             }
             // div(mh) of the inward normal; the curvature of the surface is its negative
             // for the outward normal: kappa = div(n_out) = -div(mh). Bounded by the
-            // curvature of a sphere of one support radius's diameter... of radius h / 4.
-            let kappa = (-3.0 * div / trace).clamp(-4.0 / h, 4.0 / h);
+            // curvature of a sphere of radius h / 4.
+            let kappa = (-2.0 * div / tangential).clamp(-4.0 / h, 4.0 / h);
             *a += m[i] * (s * kappa / (p.density[i] * delta_1));
         });
         Ok(StageReport::default())
