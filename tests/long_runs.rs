@@ -115,7 +115,8 @@ fn wait_for(child: &mut Child, what: &str, ready: impl Fn() -> bool) {
 }
 
 /// The process is killed (SIGKILL) after its second checkpoint; the newest checkpoint is
-/// then truncated, so the resumed run (on one thread) must report it and use the older.
+/// then truncated, so the resumed run (on one thread) must report it and use the older,
+/// and a temporary file of a write cut short is removed.
 #[test]
 fn killed_run_resumes_bitwise_identically_from_the_older_checkpoint() {
     reference();
@@ -132,6 +133,9 @@ fn killed_run_resumes_bitwise_identically_from_the_older_checkpoint() {
     let newest = files.last().unwrap();
     let bytes = std::fs::read(newest).unwrap();
     std::fs::write(newest, &bytes[..bytes.len() / 2]).unwrap();
+    // What a kill during an atomic write leaves (whether or not this kill did): the
+    // resume removes it.
+    std::fs::write(d.join(".series.csv.tmp-99999-0"), "t,steps\n1").unwrap();
 
     let o = ok(run_args(&d)
         .args(["--threads", "1", "--resume"])

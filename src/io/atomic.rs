@@ -52,6 +52,26 @@ pub fn write_atomic_with(
     Ok(())
 }
 
+/// Removes the temporary files that a writer killed mid-write left in `dir` (names
+/// `.{filename}.tmp-{pid}-{n}`); the files they were to replace are intact. Returns how
+/// many were removed.
+pub fn remove_stale_temps(dir: &Path) -> io::Result<usize> {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Ok(0);
+    };
+    let mut removed = 0;
+    for e in entries {
+        let e = e?;
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with('.') && name.contains(".tmp-") && e.file_type()?.is_file() {
+            fs::remove_file(e.path())?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
 /// Streams `f` into `file` through a buffer, then flushes and fsyncs.
 fn write_sync(file: File, f: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> io::Result<()> {
     let mut w = Quota(BufWriter::new(file));
@@ -105,6 +125,19 @@ mod tests {
         let _ = fs::remove_dir_all(&d);
         fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    #[test]
+    fn stale_temps_are_removed_and_targets_kept() {
+        let d = scratch("stale");
+        write_atomic(&d.join("a.csv"), b"kept").unwrap();
+        fs::write(d.join(".a.csv.tmp-1-0"), b"half").unwrap();
+        fs::write(d.join("b.tmp-1-0"), b"not ours").unwrap();
+        assert_eq!(remove_stale_temps(&d).unwrap(), 1);
+        assert_eq!(fs::read(d.join("a.csv")).unwrap(), b"kept");
+        assert!(d.join("b.tmp-1-0").exists());
+        assert_eq!(remove_stale_temps(&d.join("missing")).unwrap(), 0);
+        fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]

@@ -119,6 +119,11 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let checkpoints = opts.out.join("checkpoints");
     let stamp = stamp(case, opts.level);
     let resumed = if opts.resume {
+        // A run killed mid-write leaves its temporary files; the files are intact.
+        for sub in ["", "frames", "substrate", "checkpoints"] {
+            let dir = opts.out.join(sub);
+            crate::io::atomic::remove_stale_temps(&dir).map_err(|e| RunError::io(&dir, e))?;
+        }
         let (path, (saved, state, ck)): (PathBuf, (String, RunState, Checkpoint)) =
             crate::checkpoint::read_newest(&checkpoints).map_err(RunError::Setup)?;
         if saved != stamp {

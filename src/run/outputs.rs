@@ -50,6 +50,7 @@ pub(super) fn prepare_out(out: &Path, force: bool) -> Result<(), RunError> {
         };
         r.map_err(|e| RunError::io(&p, e))?;
     }
+    crate::io::atomic::remove_stale_temps(out).map_err(|e| RunError::io(out, e))?;
     Ok(())
 }
 

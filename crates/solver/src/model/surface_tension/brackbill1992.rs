@@ -159,7 +159,9 @@ impl Stage for Brackbill1992 {
         });
         let (raw, k) = (&self.raw, ctx.kernel);
         self.above.resize(p.len(), false);
-        par::for_each(&mut self.above, |i, a| *a = raw[i].norm() * h > NORMAL_THRESHOLD);
+        par::for_each(&mut self.above, |i, a| {
+            *a = raw[i].norm() * h > NORMAL_THRESHOLD
+        });
         let above = &self.above;
         self.m.resize(p.len(), Vec3::zeros());
         par::for_each(&mut self.m, |i, m| {
