@@ -395,10 +395,12 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             let t0 = Instant::now();
             st.checkpoints_written += 1;
             st.spread = spread.as_ref().map(|s| s.save());
-            st.wall_before += wall.elapsed().as_secs_f64();
+            // Saved with this segment's wall time included, so a resume continues the count.
+            let segment = wall.elapsed().as_secs_f64();
+            st.wall_before += segment;
             let payload = (&stamp, &st, solver.checkpoint());
             let written = crate::checkpoint::write(&checkpoints, &payload);
-            st.wall_before -= wall.elapsed().as_secs_f64();
+            st.wall_before -= segment;
             st.spread = None;
             written.map_err(|e| RunError::io(&checkpoints, e))?;
             pvd_paths.write_partial(&st, &opts.out)?;
