@@ -263,6 +263,13 @@ fn resume_refuses_a_missing_or_foreign_checkpoint() {
     );
 }
 
+/// Every one of `parts` appears in the message `err`.
+fn assert_mentions(err: &str, parts: &[&str]) {
+    for part in parts {
+        assert!(err.contains(part), "{part:?} not in {err}");
+    }
+}
+
 /// Runs the smoke case with `from` replaced by `to`; returns (exit code, stderr, out dir).
 fn run_with(from: &str, to: &str, tag: &str) -> (Option<i32>, String, PathBuf) {
     let d = scratch(tag);
@@ -300,15 +307,16 @@ fn a_solver_stuck_at_its_cap_stops_the_run() {
         "stuck",
     );
     assert_eq!(code, Some(3), "{err}");
-    for part in [
-        "not converging at step",
-        "t = ",
-        "density solve",
-        "3 steps in a row",
-        "hint",
-    ] {
-        assert!(err.contains(part), "{part:?} not in {err}");
-    }
+    assert_mentions(
+        &err,
+        &[
+            "not converging at step",
+            "t = ",
+            "density solve",
+            "3 steps in a row",
+            "hint",
+        ],
+    );
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     assert!(series.lines().count() >= 2, "{series}");
     assert!(!out.join("metrics.json").exists());
@@ -324,14 +332,15 @@ fn fluid_leaving_the_domain_beyond_the_limit_stops_the_run() {
         "escape",
     );
     assert_eq!(code, Some(3), "{err}");
-    for part in [
-        "particles leaving the domain at step",
-        "fluid particles",
-        "e.g. particle",
-        "solver.max_escaped_fraction = 0.001",
-    ] {
-        assert!(err.contains(part), "{part:?} not in {err}");
-    }
+    assert_mentions(
+        &err,
+        &[
+            "particles leaving the domain at step",
+            "fluid particles",
+            "e.g. particle",
+            "solver.max_escaped_fraction = 0.001",
+        ],
+    );
 }
 
 /// `splat reproduce --resume` resumes a case that has checkpoints (to the uninterrupted

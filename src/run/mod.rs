@@ -37,22 +37,6 @@ pub struct RunOptions {
     pub checkpoint_every: Option<f64>,
 }
 
-impl RunOptions {
-    /// A run at `level` into `out` with frames, no progress, no force, no resume, and a
-    /// checkpoint every [`DEFAULT_CHECKPOINT_EVERY`] seconds.
-    pub fn new(level: Level, out: PathBuf) -> Self {
-        Self {
-            level,
-            out,
-            frames: true,
-            progress: None,
-            force: false,
-            resume: false,
-            checkpoint_every: Some(DEFAULT_CHECKPOINT_EVERY),
-        }
-    }
-}
-
 /// Default wall time between checkpoints [s] (10 minutes).
 pub const DEFAULT_CHECKPOINT_EVERY: f64 = 600.0;
 

@@ -35,32 +35,24 @@ impl StepStats {
         self.dt = info.dt;
         self.avg_density_error = info.density.avg_error;
     }
-    pub(super) fn mean_pressure(&self) -> f64 {
+    /// `total` per step of the span (0 for an empty span).
+    fn per_step(&self, total: u64) -> f64 {
         if self.steps == 0 {
             0.0
         } else {
-            self.pressure as f64 / self.steps as f64
+            total as f64 / self.steps as f64
         }
+    }
+    pub(super) fn mean_pressure(&self) -> f64 {
+        self.per_step(self.pressure)
     }
     pub(super) fn mean_heat_substeps(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.heat_substeps as f64 / self.steps as f64
-        }
+        self.per_step(self.heat_substeps)
     }
     pub(super) fn mean_viscosity(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.viscosity as f64 / self.steps as f64
-        }
+        self.per_step(self.viscosity)
     }
     pub(super) fn mean_divergence(&self) -> f64 {
-        if self.steps == 0 {
-            0.0
-        } else {
-            self.divergence as f64 / self.steps as f64
-        }
+        self.per_step(self.divergence)
     }
 }

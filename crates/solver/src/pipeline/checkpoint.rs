@@ -40,18 +40,6 @@ pub struct Checkpoint {
     stages: Vec<(String, StageState)>,
 }
 
-impl Checkpoint {
-    /// Number of dynamic particles it holds.
-    pub fn particles(&self) -> usize {
-        self.particles.len()
-    }
-
-    /// Steps taken when it was saved.
-    pub fn steps(&self) -> u64 {
-        self.steps
-    }
-}
-
 impl Solver {
     /// The state to checkpoint.
     pub fn checkpoint(&self) -> CheckpointRef<'_> {
