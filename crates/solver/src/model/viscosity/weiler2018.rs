@@ -54,6 +54,11 @@ pub struct Weiler2018 {
     mu: Vec<f64>,
     vol: Vec<f64>,
     inv_diag: Vec<Matrix3<f64>>,
+    /// Per particle, this step: the rigid partners' block sum_j c_ij x_ij x_ij^T (only
+    /// while some particle is rigid) and the no-slip walls' (only with such walls); built
+    /// once per step instead of once per CG iteration.
+    frozen_blocks: Vec<Matrix3<f64>>,
+    wall_blocks: Vec<Matrix3<f64>>,
     rhs: Vec<Vec3>,
     x: Vec<Vec3>,
     scratch: CgScratch,
@@ -74,6 +79,8 @@ impl Weiler2018 {
             mu: Vec::new(),
             vol: Vec::new(),
             inv_diag: Vec::new(),
+            frozen_blocks: Vec::new(),
+            wall_blocks: Vec::new(),
             rhs: Vec::new(),
             x: Vec::new(),
             scratch: CgScratch::default(),
@@ -165,7 +172,7 @@ impl Stage for Weiler2018 {
                 // no-slip wall particle (the fluid's viscosity, their rest volume).
                 let any_frozen = p.phase.contains(&Phase::Rigid);
                 // sum_j c_ij x_ij x_ij^T over rigid partners j (only when some particle is rigid).
-                let frozen_block = |i: usize| -> Matrix3<f64> {
+                let frozen_calc = |i: usize| -> Matrix3<f64> {
                     let (js, gs) = nb.fluid.of(i);
                     let mut b = Matrix3::zeros();
                     for (&j, &gf) in js.iter().zip(gs) {
@@ -182,7 +189,7 @@ impl Stage for Weiler2018 {
                 let geometry = &self.wall_geometry;
                 let half_spacing = 0.25 * k.support_radius();
                 // Wall block sum_k c_ik x_ik x_ik^T (walls at rest, no slip).
-                let wall_block = |i: usize| -> Matrix3<f64> {
+                let wall_calc = |i: usize| -> Matrix3<f64> {
                     let mut b = Matrix3::zeros();
                     if walls {
                         let vi = vol[i];
@@ -202,6 +209,36 @@ impl Stage for Weiler2018 {
                         }
                     }
                     b
+                };
+                // The one-sided blocks are constant within the step: built once for the
+                // moving particles, read by every CG iteration.
+                let (frozen_blocks, wall_blocks) = (&mut self.frozen_blocks, &mut self.wall_blocks);
+                for (blocks, used, calc) in [
+                    (
+                        &mut *frozen_blocks,
+                        any_frozen,
+                        &frozen_calc as &(dyn Fn(usize) -> Matrix3<f64> + Sync),
+                    ),
+                    (&mut *wall_blocks, walls, &wall_calc),
+                ] {
+                    blocks.clear();
+                    if used {
+                        blocks.resize(n, Matrix3::zeros());
+                        par::for_each(blocks, |i, b| {
+                            if moving(i) {
+                                *b = calc(i);
+                            }
+                        });
+                    }
+                }
+                let (frozen_blocks, wall_blocks) = (&*frozen_blocks, &*wall_blocks);
+                let frozen_block = |i: usize| frozen_blocks[i];
+                let wall_block = |i: usize| {
+                    if walls {
+                        wall_blocks[i]
+                    } else {
+                        Matrix3::zeros()
+                    }
                 };
                 // y = (M - dt K) x, with (K x)_i = sum_j K_ij (x_i - x_j).
                 let apply = |x: &[Vec3], y: &mut [Vec3]| {
