@@ -56,3 +56,74 @@ fn particles_leaving_the_domain_escape_and_stop() {
         "an escaped particle never moves again"
     );
 }
+
+/// An escaped particle parked right beside a blob is no obstacle: the blob's densities and
+/// velocities are those of the blob alone, and the parked particle keeps its state.
+#[test]
+fn escaped_particles_are_out_of_every_model() {
+    let r = 0.005;
+    let s = 2.0 * r;
+    let run = |parked: bool| {
+        let mut p = ParticleSet::default();
+        for x in sampling::block(Vec3::repeat(0.1), Vec3::repeat(0.2), s) {
+            p.push_fluid(x, Vec3::new(0.0, 0.0, -0.1), s * s * s, 1000.0, 0);
+        }
+        if parked {
+            // Half a spacing off the blob's top face, well within the support.
+            p.push_fluid(
+                Vec3::new(0.15, 0.15, 0.2 + 0.5 * s),
+                Vec3::zeros(),
+                s * s * s,
+                1000.0,
+                0,
+            );
+            let k = p.len() - 1;
+            p.phase[k] = Phase::Escaped;
+            p.density[k] = 1234.0;
+        }
+        let domain = Domain {
+            min: Vec3::zeros(),
+            max: Vec3::repeat(0.5),
+            periodic: [false; 3],
+        };
+        let mut solver = Solver::new(
+            common::params(r, Vec3::new(0.0, 0.0, -9.81)),
+            domain,
+            p,
+            WallParticles::default(),
+        )
+        .unwrap();
+        // Past the first reordering (every 16 steps by default).
+        for _ in 0..17 {
+            solver.step().unwrap();
+        }
+        solver
+    };
+    let alone = run(false);
+    let beside = run(true);
+    let by_id = |sv: &Solver, id: u32| {
+        (0..sv.particles.len())
+            .find(|&i| sv.particles.id[i] == id)
+            .unwrap()
+    };
+    let blob = alone.particles.len();
+    for id in 0..blob as u32 {
+        let (a, b) = (by_id(&alone, id), by_id(&beside, id));
+        let (pa, pb) = (&alone.particles, &beside.particles);
+        assert!(
+            (pa.density[a] - pb.density[b]).abs() <= 1e-12 * pa.density[a],
+            "density of {id}"
+        );
+        assert!((pa.v[a] - pb.v[b]).norm() <= 1e-12, "velocity of {id}");
+    }
+    let k = by_id(&beside, blob as u32);
+    let pb = &beside.particles;
+    assert_eq!(pb.phase[k], Phase::Escaped);
+    assert_eq!(
+        pb.density[k], 1234.0,
+        "an escaped particle keeps its density"
+    );
+    assert_eq!(pb.x[k], Vec3::new(0.15, 0.15, 0.2 + 0.5 * s));
+    // The parked particle sorts after every other (reordered last).
+    assert_eq!(k, blob);
+}

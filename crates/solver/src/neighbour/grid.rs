@@ -14,6 +14,9 @@ use rayon::prelude::*;
 const OFFSET: i64 = 1 << 20;
 const MAX_COORD: i64 = (1 << 21) - 1;
 const EMPTY: u64 = u64::MAX;
+/// Key of the cell that holds parked points: after every real key (Morton keys of 21-bit
+/// coordinates use 63 bits) and absent from the table, so that no search finds them.
+const PARKED: u64 = u64::MAX - 1;
 
 /// How positions map to cells; shared by every grid of one simulation.
 #[derive(Clone, Copy, Debug)]
@@ -149,12 +152,27 @@ impl NearMap {
 impl CellGrid {
     /// Bins `x` into cells.
     pub fn build(&mut self, spec: &GridSpec, x: &[Vec3]) {
+        self.build_parked(spec, x, |_| false);
+    }
+
+    /// Bins `x` into cells, except the points where `parked` holds: they go to one cell that
+    /// sorts last and that no neighbour query finds (particles out of the simulation).
+    pub fn build_parked(
+        &mut self,
+        spec: &GridSpec,
+        x: &[Vec3],
+        parked: impl Fn(usize) -> bool + Sync,
+    ) {
         let n = x.len();
         self.sorted.resize(n, (0, 0));
-        self.sorted
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, s)| *s = (spec.key(spec.cell(&x[i])), i as u32));
+        self.sorted.par_iter_mut().enumerate().for_each(|(i, s)| {
+            let key = if parked(i) {
+                PARKED
+            } else {
+                spec.key(spec.cell(&x[i]))
+            };
+            *s = (key, i as u32)
+        });
         self.sorted.par_sort_unstable();
 
         self.cell_key.clear();
@@ -182,6 +200,9 @@ impl CellGrid {
         self.table.resize(cap, (EMPTY, 0));
         self.mask = cap - 1;
         for (c, &key) in self.cell_key.iter().enumerate() {
+            if key == PARKED {
+                continue;
+            }
             let mut slot = hash(key) & self.mask;
             while self.table[slot].0 != EMPTY {
                 slot = (slot + 1) & self.mask;

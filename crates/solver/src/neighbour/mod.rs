@@ -1,9 +1,10 @@
 //! Fixed-radius neighbour search on a uniform cell grid (cell edge = support radius).
 //!
 //! Dynamic particles are re-binned every step; the static boundary grid is built once and
-//! only queried from the cells that hold dynamic particles. Rigid particles get no lists of
-//! their own (they are not re-searched among themselves). Dynamic particles are reordered
-//! along the Z-order curve of their cells every few steps for memory locality.
+//! only queried from the cells that hold dynamic particles. Rigid particles list only their
+//! fluid partners (they are static among themselves). Escaped particles are parked: never
+//! searched, never found. Dynamic particles are reordered along the Z-order curve of their
+//! cells for memory locality (parked ones last).
 
 mod candidates;
 pub mod grid;
@@ -62,7 +63,9 @@ impl Neighbours {
         bw: &[f64],
         boundary_grid: &CellGrid,
     ) {
-        self.grid.build(spec, x);
+        // Escaped particles are out of every model: parked, neither searched nor found.
+        self.grid
+            .build_parked(spec, x, |i| phase[i] == Phase::Escaped);
         let h2 = kernel.support_radius() * kernel.support_radius();
         let chunks = x.len().div_ceil(CHUNK);
         for lists in [&mut self.fluid, &mut self.boundary] {
@@ -83,7 +86,11 @@ impl Neighbours {
                     skip_self: bool| {
             // Rigid particles list their fluid neighbours (heat, and the pairs' symmetry)
             // but never other rigid or boundary particles: static among themselves.
-            let listed = |i: usize| phase[i] == Phase::Fluid || skip_self;
+            let listed = |i: usize| match phase[i] {
+                Phase::Fluid => true,
+                Phase::Rigid => skip_self,
+                Phase::Escaped => false,
+            };
             lists
                 .chunks
                 .par_iter_mut()

@@ -164,12 +164,15 @@ impl View<'_> {
 }
 
 /// Density rho_i [kg/m^3] of every particle, rho0_i (V_i W(0) + sum_j V_j W_ij +
-/// sum_k V_k W_ik), from the kernel sums of the neighbour search.
+/// sum_k V_k W_ik), from the kernel sums of the neighbour search; escaped particles keep
+/// the density they left with (the search skips them).
 pub fn compute_density(view: &View, rest_density: &[f64], density: &mut [f64]) {
     let w0 = view.kernel.w_zero();
     let sums = &view.nb.kernel_sum;
     par::for_each(density, |i, d| {
-        *d = rest_density[i] * (view.rest_volume[i] * w0 + sums[i])
+        if view.phase[i] != Phase::Escaped {
+            *d = rest_density[i] * (view.rest_volume[i] * w0 + sums[i])
+        }
     });
 }
 
