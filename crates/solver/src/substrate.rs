@@ -18,6 +18,11 @@ const EDGE: f64 = 1e-9;
 /// Marks a boundary particle that belongs to no substrate.
 pub const NONE: u16 = u16::MAX;
 
+/// Chunk of the parallel pair pass [particles]: a chunk and the next one hold the partners
+/// of nearly all of the chunk's pairs. Fixed, so the order of additions does not depend on
+/// the threads.
+pub const PAIR_CHUNK: usize = 1 << 15;
+
 /// One substrate as the runner describes it.
 #[derive(Clone, Debug)]
 pub struct SubstrateSpec {
@@ -60,6 +65,9 @@ pub struct SubstrateHeat {
     pub offsets: Vec<u32>,
     /// (partner, V_k V_l gf_kl (gamma_k + gamma_l) / 2 [m^4]).
     pub pairs: Vec<(u32, f32)>,
+    /// Pairs whose partner lies beyond the next chunk of [`PAIR_CHUNK`] particles:
+    /// (k, index into `pairs`), in increasing order (the serial rest of the parallel pass).
+    pub far_pairs: Vec<(u32, u32)>,
     /// Largest sum over a full support of V_l |gf_kl| [1/m^2]: with K <= 2 lambda_k it bounds
     /// the stability coefficient of a substrate particle whatever its fluid partners.
     pub full_support_sum: f64,
@@ -87,6 +95,7 @@ impl SubstrateHeat {
             contact_sum: contact_lattice_sum(kernel),
             offsets: Vec::with_capacity(n + 1),
             pairs: Vec::new(),
+            far_pairs: Vec::new(),
             full_support_sum: 0.0,
         };
         for (k, &w) in boundary.wall.iter().enumerate() {
@@ -132,12 +141,18 @@ impl SubstrateHeat {
                     }
                 });
                 list.sort_unstable_by_key(|e| e.0);
+                for (r, &(l, _)) in list.iter().enumerate() {
+                    if l as usize / PAIR_CHUNK > ku / PAIR_CHUNK + 1 {
+                        s.far_pairs.push((k, (s.pairs.len() + r) as u32));
+                    }
+                }
                 s.pairs.extend_from_slice(&list);
                 at += 1;
             }
             s.offsets.push(s.pairs.len() as u32);
         }
         s.pairs.shrink_to_fit();
+        s.far_pairs.shrink_to_fit();
         s
     }
 
@@ -163,7 +178,9 @@ impl SubstrateHeat {
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
         let n = self.substrate.capacity();
-        n * (2 + 2 + 1 + 8 * 4) + self.offsets.capacity() * 4 + self.pairs.capacity() * 8
+        n * (2 + 2 + 1 + 8 * 4)
+            + self.offsets.capacity() * 4
+            + (self.pairs.capacity() + self.far_pairs.capacity()) * 8
     }
 }
 

@@ -345,3 +345,117 @@ fn contact_lattice_sum_is_a_kernel_constant() {
     assert!((a / b - 1.0).abs() < 1e-12, "{a} {b}");
     assert!((a - 0.634973).abs() < 1e-6, "S = {a}");
 }
+
+/// A substrate of 77,440 particles (several chunks of the parallel pair pass, in both
+/// colours): one heat step gives bitwise the same temperatures on 1 and 2 threads, and the
+/// same as the plain serial scatter over the half lists to rounding (within 1e-9 of the
+/// step's temperature change, or of 1e-3 K where it is smaller).
+#[test]
+fn substrate_pair_pass_is_parallel_and_exact() {
+    use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
+    let s = 2.0 * R;
+    let x = sampling::block(Vec3::zeros(), Vec3::new(44.0 * s, 44.0 * s, 40.0 * s), s);
+    let n = x.len();
+    assert_eq!(n, 77_440);
+    let mut walls = WallParticles::default();
+    walls.push(
+        0,
+        sampling::WallSample {
+            volume: vec![s * s * s; n],
+            x,
+        },
+        false,
+    );
+    let domain = Domain {
+        min: Vec3::repeat(-0.1),
+        max: Vec3::repeat(0.6),
+        periodic: [false; 3],
+    };
+    let solver = Solver::new(
+        common::params(R, Vec3::zeros()),
+        domain,
+        ParticleSet::default(),
+        walls,
+    )
+    .unwrap();
+    let (c, lambda, rho) = (500.0, 20.0, 7850.0);
+    let spec = SubstrateSpec {
+        wall: 0,
+        material: 0,
+        density: rho,
+        temperature: 300.0,
+        held_below: None,
+        contact_conductance: None,
+    };
+    let mut sub0 =
+        SubstrateHeat::build(&solver.boundary, &[spec], solver.kernel(), solver.domain());
+    // Three chunks; some pairs reach beyond the next chunk (the serial rest), most do not.
+    let pairs = sub0.pairs.len();
+    println!(
+        "{} of {pairs} pairs reach beyond the next chunk",
+        sub0.far_pairs.len()
+    );
+    assert!(!sub0.far_pairs.is_empty() && sub0.far_pairs.len() < pairs / 10);
+    for k in 0..n {
+        let p = solver.boundary.x()[k];
+        sub0.temperature[k] = 300.0 + 600.0 * (p.x / 0.1).sin().powi(2) + 2.0 * (k % 13) as f64;
+    }
+    let stage0 = Brookshaw1985::new(vec![constant(c, lambda)], vec![None]);
+    stage0.init_substrate_enthalpy(&mut sub0);
+    // A step well inside one substep's stability bound.
+    let dt = 1e-3 * rho * c * s * s / lambda;
+    let (boundary, neighbours) = (&solver.boundary, solver.neighbours());
+    let (kernel, dom) = (solver.kernel(), solver.domain());
+    let step = |threads: usize| {
+        let mut sub = sub0.clone();
+        let mut stage = Brookshaw1985::new(vec![constant(c, lambda)], vec![None]);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let (mut p, mut accel) = (ParticleSet::default(), Vec::new());
+        let report = pool.install(|| {
+            let mut ctx = StageContext {
+                particles: &mut p,
+                accel: &mut accel,
+                boundary,
+                substrate: Some(&mut sub),
+                neighbours,
+                kernel,
+                domain: dom,
+                dt,
+                time: 0.0,
+            };
+            stage.apply(&mut ctx).unwrap()
+        });
+        assert_eq!(report.iterations, 1, "one substep");
+        sub
+    };
+    let (one, two) = (step(1), step(2));
+    assert!(
+        (0..n).all(|k| one.temperature[k].to_bits() == two.temperature[k].to_bits()),
+        "1 and 2 threads differ"
+    );
+    // The serial scatter: q_k += heat, q_l -= heat over the half lists in index order.
+    let mut q = vec![0.0; n];
+    for k in 0..n {
+        for &(l, coef) in &sub0.pairs[sub0.offsets[k] as usize..sub0.offsets[k + 1] as usize] {
+            let l = l as usize;
+            let heat =
+                coef as f64 * (2.0 * lambda) * (sub0.temperature[k] - sub0.temperature[l]) * dt;
+            q[k] += heat;
+            q[l] -= heat;
+        }
+    }
+    let mut worst: f64 = 0.0;
+    for (k, qk) in q.iter().enumerate() {
+        let expected = sub0.temperature[k] + qk / sub0.mass[k] / c;
+        let change = (expected - sub0.temperature[k]).abs().max(1e-3);
+        worst = worst.max((one.temperature[k] - expected).abs() / change);
+    }
+    println!("worst relative deviation from the serial scatter {worst:e}");
+    assert!(
+        worst < 1e-9,
+        "worst relative deviation from the serial scatter {worst:e}"
+    );
+}

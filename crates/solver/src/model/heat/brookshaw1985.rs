@@ -42,8 +42,9 @@ use crate::neighbour::Neighbours;
 use crate::par;
 use crate::stage::{Slot, Stage, StageContext, StageReport, StageState};
 use crate::state::{ParticleSet, Phase};
-use crate::substrate::SubstrateHeat;
+use crate::substrate::{PAIR_CHUNK, SubstrateHeat};
 use crate::table::Table;
+use rayon::prelude::*;
 
 /// Fraction of the monotonicity bound 1 / max D_i used as the substep.
 pub const SUBSTEP_SAFETY: f64 = 0.5;
@@ -388,23 +389,50 @@ impl Stage for Brookshaw1985 {
             let wall_q = -par::sum(n, |i| rate[i][1]) * h;
             let mut held_q = 0.0;
             if let Some(s) = sref {
-                // Substrate pairs (half lists) and the fluid's heat, scattered in a fixed
-                // order (serial: deterministic, and about 13 pairs per particle).
+                // Substrate pairs (half lists), scattered to both partners, in chunks of
+                // PAIR_CHUNK particles and two colours: the windows of a chunk and the
+                // next one write disjoint parts of q and run in parallel; the few pairs
+                // that reach further (`far_pairs`) follow serially. Each q[k] takes its
+                // additions in an order fixed by the chunks, whatever the threads.
                 let q = &mut self.q_sub;
                 q.iter_mut().for_each(|v| *v = 0.0);
-                for k in 0..nbnd {
-                    if !s.conducts(k) {
-                        continue;
+                let c = PAIR_CHUNK;
+                let heat = |k: usize, l: usize, coef: f32| {
+                    let kk = harmonic(lambda_sub[k], lambda_sub[l]);
+                    coef as f64 * kk * (s.temperature[k] - s.temperature[l]) * h
+                };
+                let pass = |window: &mut [f64], base: usize| {
+                    for k in base..(base + c).min(nbnd) {
+                        if !s.conducts(k) {
+                            continue;
+                        }
+                        let range = s.offsets[k] as usize..s.offsets[k + 1] as usize;
+                        for &(l, coef) in &s.pairs[range] {
+                            let l = l as usize;
+                            if l - base < window.len() {
+                                let q = heat(k, l, coef);
+                                window[k - base] += q;
+                                window[l - base] -= q;
+                            }
+                        }
                     }
-                    let range = s.offsets[k] as usize..s.offsets[k + 1] as usize;
-                    for &(l, coef) in &s.pairs[range] {
-                        let l = l as usize;
-                        let kk = harmonic(lambda_sub[k], lambda_sub[l]);
-                        let heat = coef as f64 * kk * (s.temperature[k] - s.temperature[l]) * h;
-                        q[k] += heat;
-                        q[l] -= heat;
-                    }
+                };
+                q.par_chunks_mut(2 * c)
+                    .enumerate()
+                    .for_each(|(m, w)| pass(w, 2 * m * c));
+                if nbnd > c {
+                    q[c..]
+                        .par_chunks_mut(2 * c)
+                        .enumerate()
+                        .for_each(|(m, w)| pass(w, c + 2 * m * c));
                 }
+                for &(k, r) in &s.far_pairs {
+                    let (k, (l, coef)) = (k as usize, s.pairs[r as usize]);
+                    let q_kl = heat(k, l as usize, coef);
+                    q[k] += q_kl;
+                    q[l as usize] -= q_kl;
+                }
+                // The fluid's heat, scattered in particle order (serial: deterministic).
                 for i in 0..n {
                     visit(i, nb, pr, contacts, index_of, |e| {
                         if let Partner::Boundary(k, gf) = e
@@ -432,13 +460,20 @@ impl Stage for Brookshaw1985 {
             }
             if let Some(s) = sub.as_deref_mut() {
                 let q = &self.q_sub;
-                for k in 0..nbnd {
-                    if s.conducts(k) && !s.held[k] {
-                        s.enthalpy[k] += q[k] / s.mass[k];
-                        s.temperature[k] =
-                            mats[s.material[k] as usize].temperature.eval(s.enthalpy[k]);
+                let (substrate, held, mass, material) =
+                    (&s.substrate, &s.held, &s.mass, &s.material);
+                let free = |k: usize| substrate[k] != crate::substrate::NONE && !held[k];
+                par::for_each(&mut s.enthalpy, |k, e| {
+                    if free(k) {
+                        *e += q[k] / mass[k];
                     }
-                }
+                });
+                let e = &s.enthalpy;
+                par::for_each(&mut s.temperature, |k, t| {
+                    if free(k) {
+                        *t = mats[material[k] as usize].temperature.eval(e[k]);
+                    }
+                });
             }
             remaining -= h;
             substeps += 1;
