@@ -173,12 +173,11 @@ proptest! {
 /// each pair once (13 per interior particle on the lattice), interior gamma is below 1 and
 /// surface gamma 1; adiabatic, it conserves enthalpy to 1e-10 and equalises; with a held
 /// bottom, the enthalpy it loses equals the heat the held layer took (`wall_heat`).
-#[test]
-fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
-    use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
+/// A solver without fluid whose one wall is a lattice block from 0 to `size` (spacing 2R),
+/// in a box up to `top` [m]; and the block's particle count.
+fn substrate_block(size: Vec3, top: f64) -> (Solver, usize) {
     let s = 2.0 * R;
-    let l = 8.0 * s;
-    let x = sampling::block(Vec3::zeros(), Vec3::repeat(l), s);
+    let x = sampling::block(Vec3::zeros(), size, s);
     let n = x.len();
     let mut walls = WallParticles::default();
     walls.push(
@@ -191,7 +190,7 @@ fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
     );
     let domain = Domain {
         min: Vec3::repeat(-0.1),
-        max: Vec3::repeat(0.2),
+        max: Vec3::repeat(top),
         periodic: [false; 3],
     };
     let solver = Solver::new(
@@ -201,6 +200,15 @@ fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
         walls,
     )
     .unwrap();
+    (solver, n)
+}
+
+#[test]
+fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
+    use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
+    let s = 2.0 * R;
+    let l = 8.0 * s;
+    let (solver, n) = substrate_block(Vec3::repeat(l), 0.2);
     let (c, lambda, rho) = (500.0, 20.0, 7850.0);
     for held in [None, Some(0.5 * s + 1e-9)] {
         let spec = SubstrateSpec {
@@ -354,30 +362,8 @@ fn contact_lattice_sum_is_a_kernel_constant() {
 fn substrate_pair_pass_is_parallel_and_exact() {
     use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
     let s = 2.0 * R;
-    let x = sampling::block(Vec3::zeros(), Vec3::new(44.0 * s, 44.0 * s, 40.0 * s), s);
-    let n = x.len();
+    let (solver, n) = substrate_block(Vec3::new(44.0 * s, 44.0 * s, 40.0 * s), 0.6);
     assert_eq!(n, 77_440);
-    let mut walls = WallParticles::default();
-    walls.push(
-        0,
-        sampling::WallSample {
-            volume: vec![s * s * s; n],
-            x,
-        },
-        false,
-    );
-    let domain = Domain {
-        min: Vec3::repeat(-0.1),
-        max: Vec3::repeat(0.6),
-        periodic: [false; 3],
-    };
-    let solver = Solver::new(
-        common::params(R, Vec3::zeros()),
-        domain,
-        ParticleSet::default(),
-        walls,
-    )
-    .unwrap();
     let (c, lambda, rho) = (500.0, 20.0, 7850.0);
     let spec = SubstrateSpec {
         wall: 0,
