@@ -10,6 +10,7 @@ use splat_solver::pipeline::{Solver, WallParticles};
 use splat_solver::sampling;
 use splat_solver::stage::{Stage, StageContext};
 use splat_solver::state::ParticleSet;
+use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
 use splat_solver::table::{Extend, Table};
 
 const R: f64 = 0.005;
@@ -203,24 +204,28 @@ fn substrate_block(size: Vec3, top: f64) -> (Solver, usize) {
     (solver, n)
 }
 
+/// The block's wall as one substrate of density `rho` at 300 K, held below `held`, in
+/// perfect contact.
+fn block_substrate(solver: &Solver, rho: f64, held: Option<f64>) -> SubstrateHeat {
+    let spec = SubstrateSpec {
+        wall: 0,
+        material: 0,
+        density: rho,
+        temperature: 300.0,
+        held_below: held,
+        contact_conductance: None,
+    };
+    SubstrateHeat::build(&solver.boundary, &[spec], solver.kernel(), solver.domain())
+}
+
 #[test]
 fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
-    use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
     let s = 2.0 * R;
     let l = 8.0 * s;
     let (solver, n) = substrate_block(Vec3::repeat(l), 0.2);
     let (c, lambda, rho) = (500.0, 20.0, 7850.0);
     for held in [None, Some(0.5 * s + 1e-9)] {
-        let spec = SubstrateSpec {
-            wall: 0,
-            material: 0,
-            density: rho,
-            temperature: 300.0,
-            held_below: held,
-            contact_conductance: None,
-        };
-        let mut sub =
-            SubstrateHeat::build(&solver.boundary, &[spec], solver.kernel(), solver.domain());
+        let mut sub = block_substrate(&solver, rho, held);
         assert_eq!(sub.count(), n);
         let interior = (0..n)
             .filter(|&k| {
@@ -360,21 +365,11 @@ fn contact_lattice_sum_is_a_kernel_constant() {
 /// step's temperature change, or of 1e-3 K where it is smaller).
 #[test]
 fn substrate_pair_pass_is_parallel_and_exact() {
-    use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
     let s = 2.0 * R;
     let (solver, n) = substrate_block(Vec3::new(44.0 * s, 44.0 * s, 40.0 * s), 0.6);
     assert_eq!(n, 77_440);
     let (c, lambda, rho) = (500.0, 20.0, 7850.0);
-    let spec = SubstrateSpec {
-        wall: 0,
-        material: 0,
-        density: rho,
-        temperature: 300.0,
-        held_below: None,
-        contact_conductance: None,
-    };
-    let mut sub0 =
-        SubstrateHeat::build(&solver.boundary, &[spec], solver.kernel(), solver.domain());
+    let mut sub0 = block_substrate(&solver, rho, None);
     // Three chunks; some pairs reach beyond the next chunk (the serial rest), most do not.
     let pairs = sub0.pairs.len();
     println!(
