@@ -8,7 +8,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::atomic::write_atomic;
+use super::atomic::{write_atomic, write_atomic_with};
+use std::io::Write;
 
 /// Borrowed per-point data for one output array.
 #[derive(Debug, Clone, Copy)]
@@ -64,64 +65,121 @@ pub struct PvdEntry {
 /// Fails with `InvalidInput` (naming the field) if a field's length differs from
 /// `points.len()`.
 pub fn encode_vtu(points: &[Vector3<f64>], fields: &[Field]) -> io::Result<Vec<u8>> {
-    let n = points.len();
-    for f in fields {
-        if f.data.len() != n {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidInput,
-                format!(
-                    "vtu field '{}' has {} values but there are {n} points",
-                    f.name,
-                    f.data.len()
-                ),
-            ));
-        }
-    }
-
-    // Rough size: ~41 raw bytes per point for points and cells, base64 adds a third.
-    let mut out = Vec::with_capacity(1024 + n * 56);
-    out.extend_from_slice(
-        b"<?xml version=\"1.0\"?>\n\
-          <VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n\
-          \x20 <UnstructuredGrid>\n",
-    );
-    out.extend_from_slice(
-        format!("    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n").as_bytes(),
-    );
-
-    out.extend_from_slice(b"      <PointData>\n");
-    for f in fields {
-        let (ty, comps, raw) = match f.data {
-            FieldData::F64(v) => ("Float64", 1, le_bytes(v.iter().copied(), f64::to_le_bytes)),
-            FieldData::Vec3(v) => ("Float64", 3, vec3_bytes(v)),
-            FieldData::U32(v) => ("UInt32", 1, le_bytes(v.iter().copied(), u32::to_le_bytes)),
-            FieldData::U8(v) => ("UInt8", 1, v.to_vec()),
-        };
-        data_array(&mut out, 8, ty, &escape_xml(f.name), comps, &raw);
-    }
-    out.extend_from_slice(b"      </PointData>\n");
-
-    out.extend_from_slice(b"      <Points>\n");
-    data_array(&mut out, 8, "Float64", "Points", 3, &vec3_bytes(points));
-    out.extend_from_slice(b"      </Points>\n");
-
-    // One vertex cell per point: connectivity i, offset i + 1, type 1 (VTK_VERTEX).
-    let n64 = n as i64;
-    out.extend_from_slice(b"      <Cells>\n");
-    let conn = le_bytes(0..n64, i64::to_le_bytes);
-    data_array(&mut out, 8, "Int64", "connectivity", 1, &conn);
-    let offs = le_bytes(1..=n64, i64::to_le_bytes);
-    data_array(&mut out, 8, "Int64", "offsets", 1, &offs);
-    data_array(&mut out, 8, "UInt8", "types", 1, &vec![1u8; n]);
-    out.extend_from_slice(b"      </Cells>\n");
-
-    out.extend_from_slice(b"    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
+    let mut out = Vec::with_capacity(1024 + points.len() * 56);
+    encode_vtu_to(&mut out, points, fields, None)?;
     Ok(out)
 }
 
-/// Encodes a `.vtu` (see [`encode_vtu`]) and writes it atomically to `path`.
+/// Encodes a `.vtu` (see [`encode_vtu`]) and writes it atomically to `path`, streaming: no
+/// copy of the document or of an array is held (a 1.9M-particle substrate frame is 145 MB).
 pub fn write_vtu(path: &Path, points: &[Vector3<f64>], fields: &[Field]) -> io::Result<()> {
-    write_atomic(path, &encode_vtu(points, fields)?)
+    write_vtu_subset(path, points, fields, None)
+}
+
+/// Like [`write_vtu`] for the points `subset` (indices into `points` and every field; None:
+/// all), without copying them out.
+pub fn write_vtu_subset(
+    path: &Path,
+    points: &[Vector3<f64>],
+    fields: &[Field],
+    subset: Option<&[u32]>,
+) -> io::Result<()> {
+    check_fields(points, fields, subset)?;
+    write_atomic_with(path, |w| encode_vtu_to(w, points, fields, subset))
+}
+
+/// Fails with `InvalidInput` (naming the field) if a field's length differs from
+/// `points.len()`, or if a subset index is out of range.
+fn check_fields(
+    points: &[Vector3<f64>],
+    fields: &[Field],
+    subset: Option<&[u32]>,
+) -> io::Result<()> {
+    let n = points.len();
+    let invalid = |m: String| io::Error::new(io::ErrorKind::InvalidInput, m);
+    for f in fields {
+        if f.data.len() != n {
+            return Err(invalid(format!(
+                "vtu field '{}' has {} values but there are {n} points",
+                f.name,
+                f.data.len()
+            )));
+        }
+    }
+    if let Some(k) = subset.and_then(|s| s.iter().find(|&&k| k as usize >= n)) {
+        return Err(invalid(format!(
+            "vtu subset index {k} beyond the {n} points"
+        )));
+    }
+    Ok(())
+}
+
+/// Streams the document to `w` (the points `subset`, or all).
+fn encode_vtu_to(
+    w: &mut dyn Write,
+    points: &[Vector3<f64>],
+    fields: &[Field],
+    subset: Option<&[u32]>,
+) -> io::Result<()> {
+    check_fields(points, fields, subset)?;
+    let n = subset.map_or(points.len(), <[u32]>::len);
+    // The points' indices in file order.
+    let at = |k: usize| subset.map_or(k, |s| s[k] as usize);
+    w.write_all(
+        b"<?xml version=\"1.0\"?>\n\
+          <VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n\
+          \x20 <UnstructuredGrid>\n",
+    )?;
+    w.write_all(format!("    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n").as_bytes())?;
+
+    w.write_all(b"      <PointData>\n")?;
+    for f in fields {
+        let name = escape_xml(f.name);
+        match f.data {
+            FieldData::F64(v) => data_array(w, "Float64", &name, 1, n * 8, |b| {
+                (0..n).try_for_each(|k| b.push(&v[at(k)].to_le_bytes()))
+            })?,
+            FieldData::Vec3(v) => data_array(w, "Float64", &name, 3, n * 24, |b| {
+                (0..n).try_for_each(|k| push_vec3(b, &v[at(k)]))
+            })?,
+            FieldData::U32(v) => data_array(w, "UInt32", &name, 1, n * 4, |b| {
+                (0..n).try_for_each(|k| b.push(&v[at(k)].to_le_bytes()))
+            })?,
+            FieldData::U8(v) => data_array(w, "UInt8", &name, 1, n, |b| {
+                (0..n).try_for_each(|k| b.push(&[v[at(k)]]))
+            })?,
+        }
+    }
+    w.write_all(b"      </PointData>\n")?;
+
+    w.write_all(b"      <Points>\n")?;
+    data_array(w, "Float64", "Points", 3, n * 24, |b| {
+        (0..n).try_for_each(|k| push_vec3(b, &points[at(k)]))
+    })?;
+    w.write_all(b"      </Points>\n")?;
+
+    // One vertex cell per point: connectivity i, offset i + 1, type 1 (VTK_VERTEX).
+    let n64 = n as i64;
+    w.write_all(b"      <Cells>\n")?;
+    data_array(w, "Int64", "connectivity", 1, n * 8, |b| {
+        (0..n64).try_for_each(|i| b.push(&i.to_le_bytes()))
+    })?;
+    data_array(w, "Int64", "offsets", 1, n * 8, |b| {
+        (1..=n64).try_for_each(|i| b.push(&i.to_le_bytes()))
+    })?;
+    data_array(w, "UInt8", "types", 1, n, |b| {
+        (0..n).try_for_each(|_| b.push(&[1u8]))
+    })?;
+    w.write_all(b"      </Cells>\n")?;
+
+    w.write_all(b"    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n")
+}
+
+fn push_vec3(b: &mut Base64Writer, p: &Vector3<f64>) -> io::Result<()> {
+    for c in [p.x, p.y, p.z] {
+        b.push(&c.to_le_bytes())?;
+    }
+    Ok(())
 }
 
 /// Writes a `.pvd` collection listing `entries` in the given order, atomically.
@@ -156,37 +214,101 @@ fn encode_pvd(entries: &[PvdEntry]) -> io::Result<Vec<u8>> {
     Ok(s.into_bytes())
 }
 
-/// Appends one inline binary `<DataArray>` element at the given indent.
-fn data_array(out: &mut Vec<u8>, indent: usize, ty: &str, name: &str, comps: u32, raw: &[u8]) {
-    let pad = " ".repeat(indent);
+/// Writes one inline binary `<DataArray>` element (8 spaces of indent) whose `len` raw
+/// bytes `fill` streams, after their UInt64 byte count.
+fn data_array(
+    w: &mut dyn Write,
+    ty: &str,
+    name: &str,
+    comps: u32,
+    len: usize,
+    fill: impl FnOnce(&mut Base64Writer) -> io::Result<()>,
+) -> io::Result<()> {
     let comps = if comps == 1 {
         String::new()
     } else {
         format!(" NumberOfComponents=\"{comps}\"")
     };
-    out.extend_from_slice(
-        format!("{pad}<DataArray type=\"{ty}\" Name=\"{name}\"{comps} format=\"binary\">")
+    w.write_all(
+        format!("        <DataArray type=\"{ty}\" Name=\"{name}\"{comps} format=\"binary\">")
             .as_bytes(),
-    );
-    let mut payload = Vec::with_capacity(8 + raw.len());
-    payload.extend_from_slice(&(raw.len() as u64).to_le_bytes());
-    payload.extend_from_slice(raw);
-    base64_encode_into(&payload, out);
-    out.extend_from_slice(b"</DataArray>\n");
+    )?;
+    let mut b = Base64Writer::new(w);
+    b.push(&(len as u64).to_le_bytes())?;
+    fill(&mut b)?;
+    b.finish()?;
+    w.write_all(b"</DataArray>\n")
 }
 
-/// Concatenates the little-endian bytes of every value.
-fn le_bytes<T, const N: usize>(v: impl IntoIterator<Item = T>, f: fn(T) -> [u8; N]) -> Vec<u8> {
-    v.into_iter().flat_map(f).collect()
+/// Streaming standard (RFC 4648, padded) base64: bytes pushed in any pieces give the
+/// encoding of their concatenation.
+struct Base64Writer<'a> {
+    w: &'a mut dyn Write,
+    /// Bytes not yet forming a full triple.
+    carry: [u8; 3],
+    carried: usize,
+    buf: Vec<u8>,
 }
 
-/// Little-endian bytes of `x, y, z` for every vector.
-fn vec3_bytes(v: &[Vector3<f64>]) -> Vec<u8> {
-    v.iter()
-        .flat_map(|p| [p.x, p.y, p.z])
-        .flat_map(f64::to_le_bytes)
-        .collect()
+impl<'a> Base64Writer<'a> {
+    fn new(w: &'a mut dyn Write) -> Self {
+        Self {
+            w,
+            carry: [0; 3],
+            carried: 0,
+            buf: Vec::with_capacity(BASE64_BUF + 4),
+        }
+    }
+
+    fn push(&mut self, bytes: &[u8]) -> io::Result<()> {
+        for &b in bytes {
+            self.carry[self.carried] = b;
+            self.carried += 1;
+            if self.carried == 3 {
+                let c = self.carry;
+                let v = u32::from(c[0]) << 16 | u32::from(c[1]) << 8 | u32::from(c[2]);
+                self.buf
+                    .extend([18, 12, 6, 0].map(|s| BASE64_ALPHABET[(v >> s & 63) as usize]));
+                self.carried = 0;
+                if self.buf.len() >= BASE64_BUF {
+                    self.w.write_all(&self.buf)?;
+                    self.buf.clear();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Pads the last partial triple and writes everything out.
+    fn finish(mut self) -> io::Result<()> {
+        let c = self.carry;
+        match self.carried {
+            1 => {
+                let v = u32::from(c[0]) << 16;
+                self.buf.extend_from_slice(&[
+                    BASE64_ALPHABET[(v >> 18) as usize],
+                    BASE64_ALPHABET[(v >> 12 & 63) as usize],
+                    b'=',
+                    b'=',
+                ]);
+            }
+            2 => {
+                let v = u32::from(c[0]) << 16 | u32::from(c[1]) << 8;
+                self.buf
+                    .extend([18, 12, 6].map(|s| BASE64_ALPHABET[(v >> s & 63) as usize]));
+                self.buf.push(b'=');
+            }
+            _ => {}
+        }
+        self.w.write_all(&self.buf)
+    }
 }
+
+/// Output bytes buffered by [`Base64Writer`] between writes.
+const BASE64_BUF: usize = 1 << 16;
+
+const BASE64_ALPHABET: &[u8; 64] =
+    b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
 
 /// Escapes the five XML special characters for use in an attribute value.
 fn escape_xml(s: &str) -> String {
@@ -205,30 +327,11 @@ fn escape_xml(s: &str) -> String {
 }
 
 /// Appends the standard (RFC 4648, padded) base64 encoding of `input` to `out`.
+#[cfg(test)]
 fn base64_encode_into(input: &[u8], out: &mut Vec<u8>) {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    out.reserve(input.len().div_ceil(3) * 4);
-    let mut chunks = input.chunks_exact(3);
-    for c in &mut chunks {
-        let b = u32::from(c[0]) << 16 | u32::from(c[1]) << 8 | u32::from(c[2]);
-        out.extend([18, 12, 6, 0].map(|s| ALPHABET[(b >> s & 63) as usize]));
-    }
-    match *chunks.remainder() {
-        [a] => {
-            let b = u32::from(a) << 16;
-            out.extend_from_slice(&[
-                ALPHABET[(b >> 18) as usize],
-                ALPHABET[(b >> 12 & 63) as usize],
-            ]);
-            out.extend_from_slice(b"==");
-        }
-        [a, c] => {
-            let b = u32::from(a) << 16 | u32::from(c) << 8;
-            out.extend([18, 12, 6].map(|s| ALPHABET[(b >> s & 63) as usize]));
-            out.push(b'=');
-        }
-        _ => {}
-    }
+    let mut b = Base64Writer::new(out);
+    b.push(input).expect("writing to a Vec");
+    b.finish().expect("writing to a Vec");
 }
 
 #[cfg(test)]
@@ -291,5 +394,40 @@ mod tests {
             ">{}</DataArray>",
             b64(&[1, 0, 0, 0, 0, 0, 0, 0, 1])
         )));
+    }
+
+    #[test]
+    fn base64_pieces_encode_as_their_concatenation() {
+        let data: Vec<u8> = (0..200_000u32).map(|i| (i * 7919 % 251) as u8).collect();
+        let whole = b64(&data);
+        for piece in [1, 2, 5, 64, 70_001] {
+            let mut out = Vec::new();
+            let mut b = Base64Writer::new(&mut out);
+            for c in data.chunks(piece) {
+                b.push(c).unwrap();
+            }
+            b.finish().unwrap();
+            assert_eq!(String::from_utf8(out).unwrap(), whole, "pieces of {piece}");
+        }
+    }
+
+    #[test]
+    fn subset_is_the_encoding_of_the_copied_points() {
+        let pts: Vec<_> = (0..50).map(|i| Vector3::new(i as f64, 0.5, -1.0)).collect();
+        let t: Vec<f64> = (0..50).map(|i| 300.0 + i as f64).collect();
+        let keep: Vec<u32> = (0..50).filter(|k| k % 3 != 1).collect();
+        let field = |t| {
+            [Field {
+                name: "temperature",
+                data: FieldData::F64(t),
+            }]
+        };
+        let mut streamed = Vec::new();
+        encode_vtu_to(&mut streamed, &pts, &field(&t), Some(&keep)).unwrap();
+        let sub_pts: Vec<_> = keep.iter().map(|&k| pts[k as usize]).collect();
+        let sub_t: Vec<f64> = keep.iter().map(|&k| t[k as usize]).collect();
+        assert_eq!(streamed, encode_vtu(&sub_pts, &field(&sub_t)).unwrap());
+        let bad = encode_vtu_to(&mut Vec::new(), &pts, &field(&t), Some(&[50])).unwrap_err();
+        assert_eq!(bad.kind(), io::ErrorKind::InvalidInput);
     }
 }

@@ -2,7 +2,7 @@
 
 use crate::RunError;
 use crate::io::atomic::write_atomic;
-use crate::io::vtk::{Field, FieldData, write_vtu};
+use crate::io::vtk::{Field, FieldData, write_vtu, write_vtu_subset};
 use serde::{Deserialize, Serialize};
 use splat_solver::pipeline::Solver;
 use std::fmt::Write as _;
@@ -129,26 +129,33 @@ pub(super) fn write_substrate(solver: &Solver, path: &Path) -> Result<(), RunErr
     let Some(s) = &solver.substrate else {
         return Ok(());
     };
-    let keep: Vec<usize> = (0..s.substrate.len()).filter(|&k| s.conducts(k)).collect();
-    let x: Vec<_> = keep.iter().map(|&k| solver.boundary.x()[k]).collect();
-    let t: Vec<f64> = keep.iter().map(|&k| s.temperature[k]).collect();
-    let h: Vec<f64> = keep.iter().map(|&k| s.enthalpy[k]).collect();
-    let held: Vec<u8> = keep.iter().map(|&k| s.held[k] as u8).collect();
+    // Streamed from the solver's arrays: the 145 MB frame of a paper-level substrate is never
+    // held, nor copies of its fields (only the indices, where some particles do not conduct).
+    let n = s.substrate.len();
+    let all = (0..n).all(|k| s.conducts(k));
+    let keep: Vec<u32> = if all {
+        Vec::new()
+    } else {
+        (0..n as u32).filter(|&k| s.conducts(k as usize)).collect()
+    };
+    let subset = (!all).then_some(&keep[..]);
+    let held: Vec<u8> = s.held.iter().map(|&b| b as u8).collect();
     let fields = [
         Field {
             name: "temperature",
-            data: FieldData::F64(&t),
+            data: FieldData::F64(&s.temperature),
         },
         Field {
             name: "enthalpy",
-            data: FieldData::F64(&h),
+            data: FieldData::F64(&s.enthalpy),
         },
         Field {
             name: "held",
             data: FieldData::U8(&held),
         },
     ];
-    write_vtu(path, &x, &fields).map_err(|e| RunError::io(path, e))
+    write_vtu_subset(path, &solver.boundary.x()[..n], &fields, subset)
+        .map_err(|e| RunError::io(path, e))
 }
 
 pub(super) fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunError> {
