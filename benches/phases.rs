@@ -112,6 +112,7 @@ fn phases(c: &mut Criterion) {
                     &view!(s),
                     &one,
                     DT,
+                    1.0,
                     &p.density,
                     &p.rest_density,
                     &mut v,

@@ -38,7 +38,11 @@ pub fn check(solver: &Solver, info: &StepInfo) -> Result<(), String> {
     let (step, t) = (solver.steps(), solver.time());
     let at = |i: usize| {
         let x = solver.particles.x[i];
-        format!("particle {i} at ({:e}, {:e}, {:e}) m", x.x, x.y, x.z)
+        let id = solver.particles.id[i];
+        format!(
+            "particle {i} (id {id}) at ({:e}, {:e}, {:e}) m",
+            x.x, x.y, x.z
+        )
     };
     if let Some((i, q)) = non_finite(solver) {
         return Err(format!(

@@ -1070,6 +1070,7 @@ fn collapsed_time_step_stops_the_run_with_a_diagnosis() {
         "time step collapsed at step",
         "t = ",
         "m/s at particle",
+        "(id ",
         "hint",
     ] {
         assert!(err.contains(part), "{part:?} not in {err}");

@@ -174,6 +174,9 @@ pub struct Solver {
     pub escaped: usize,
     /// Accumulated wall time per phase.
     pub times: PhaseTimes,
+    /// A particle id to trace: after every solve and stage of every step, its state goes to
+    /// stderr (blow-up diagnosis; `SPLAT_TRACE_ID` in `splat run`). None: silent.
+    pub trace: Option<u32>,
 }
 
 impl Solver {
@@ -209,6 +212,7 @@ impl Solver {
             pending_order: None,
             escaped: 0,
             times: PhaseTimes::default(),
+            trace: None,
         };
         s.reorder();
         s.refresh();
@@ -405,7 +409,18 @@ impl Solver {
             self.refresh();
         }
         let (dt, clamped) = self.choose_dt();
-        let dt = dt.min(cap.max(self.params.dt_min));
+        // Land on `cap` without a sliver of a step: where the step would leave less than one
+        // step before `cap`, take half the gap. A sliver (4e-12 s after 3e-9 s steps) makes
+        // the density solve remove its error within it, kicking at e h / dt.
+        let dt = if cap <= dt {
+            cap
+        } else if cap < 2.0 * dt {
+            0.5 * cap
+        } else {
+            dt
+        };
+        let dt = dt.max(self.params.dt_min);
+        let warm = dfsph::warm_scale(self.last_dt, dt);
         info.dt = dt;
         info.dt_clamped = clamped;
 
@@ -416,6 +431,7 @@ impl Solver {
                 &view,
                 &self.params.dfsph,
                 dt,
+                warm,
                 &self.particles.density,
                 &self.particles.rest_density,
                 &mut self.particles.v,
@@ -423,6 +439,7 @@ impl Solver {
                 &mut self.scratch,
             );
             self.times.divergence_solve += t.elapsed().as_secs_f64();
+            self.trace_point("divergence_solve", dt);
         }
 
         self.accel.clear();
@@ -440,6 +457,7 @@ impl Solver {
             });
         }
         self.times.other += t_pred.elapsed().as_secs_f64();
+        self.trace_point("forces", dt);
         self.run_stages(Slot::Velocity, dt, &mut info)?;
 
         let t = Instant::now();
@@ -449,6 +467,7 @@ impl Solver {
                 &view,
                 &self.params.dfsph,
                 dt,
+                warm,
                 &self.particles.density,
                 &self.particles.rest_density,
                 &mut self.particles.v,
@@ -465,6 +484,7 @@ impl Solver {
             });
         }
         self.times.density_solve += t.elapsed().as_secs_f64();
+        self.trace_point("density_solve", dt);
 
         let t = Instant::now();
         {
@@ -487,6 +507,7 @@ impl Solver {
             }
         }
         self.times.other += t.elapsed().as_secs_f64();
+        self.trace_point("advect", dt);
         self.run_stages(Slot::PostStep, dt, &mut info)?;
 
         self.time += dt;
@@ -496,7 +517,8 @@ impl Solver {
     }
 
     fn run_stages(&mut self, slot: Slot, dt: f64, info: &mut StepInfo) -> Result<(), SolverError> {
-        for (k, stage) in self.stages.iter_mut().enumerate() {
+        for k in 0..self.stages.len() {
+            let stage = &mut self.stages[k];
             if stage.slot() != slot {
                 continue;
             }
@@ -515,7 +537,44 @@ impl Solver {
             let report = stage.apply(&mut ctx)?;
             info.stages.push((stage.name(), report));
             self.times.stages[k].1 += t.elapsed().as_secs_f64();
+            if self.trace.is_some() {
+                let name = self.stages[k].name();
+                self.trace_point(name, dt);
+            }
         }
         Ok(())
+    }
+
+    /// Prints the traced particle's state after `what` (see [`Solver::trace`]).
+    fn trace_point(&self, what: &str, dt: f64) {
+        let Some(id) = self.trace else { return };
+        let p = &self.particles;
+        let Some(i) = p.id.iter().position(|&k| k == id) else {
+            return;
+        };
+        let (x, v) = (p.x[i], p.v[i]);
+        eprintln!(
+            "trace step {} t {:e} dt {:e} {what}: id {id} index {i} {:?} x ({:e}, {:e}, {:e}) \
+             v ({:e}, {:e}, {:e}) |v| {:e} rho {:e} kappa {:e} kappa_v {:e} alpha {:e} \
+             neighbours {} + {} boundary T {:e}",
+            self.steps,
+            self.time,
+            dt,
+            p.phase[i],
+            x.x,
+            x.y,
+            x.z,
+            v.x,
+            v.y,
+            v.z,
+            v.norm(),
+            p.density[i],
+            p.kappa[i],
+            p.kappa_v[i],
+            self.scratch.alpha.get(i).copied().unwrap_or(f64::NAN),
+            self.neighbours.fluid.count(i),
+            self.neighbours.boundary.count(i),
+            p.temperature[i],
+        );
     }
 }

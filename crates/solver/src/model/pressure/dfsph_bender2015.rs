@@ -240,13 +240,24 @@ enum Kind {
     Density,
 }
 
+/// The warm start's scale for a step of `dt` after one of `prev_dt` [s]: 1, or
+/// (prev_dt / dt)^2 when the step grows. A stiffness is an error removed within its own step
+/// (kappa = alpha e / dt^2), so reusing it unscaled in a longer step kicks (prev_dt / dt)^2
+/// times too hard: after a 4e-12 s sliver of a step, the next 2.6e-9 s step reused it
+/// 400,000 times over and shot particles out at 1e8 m/s (preheated_900K, paper level).
+pub fn warm_scale(prev_dt: Option<f64>, dt: f64) -> f64 {
+    prev_dt.map_or(1.0, |p| (p / dt).powi(2).min(1.0))
+}
+
 /// Divergence-free solve (Alg. 2 of Bender & Koschier 2017), after the neighbour search.
-/// `kappa_v` carries the warm start (half of last step's value is reused where compressing).
+/// `kappa_v` carries the warm start (half of last step's value, times `warm` from
+/// [`warm_scale`], is reused where compressing).
 #[allow(clippy::too_many_arguments)]
 pub fn divergence_solve(
     view: &View,
     params: &DfsphParams,
     dt: f64,
+    warm: f64,
     density: &[f64],
     rest_density: &[f64],
     v: &mut [Vec3],
@@ -260,6 +271,7 @@ pub fn divergence_solve(
         params.min_divergence_iterations,
         params.max_iterations,
         dt,
+        warm,
         density,
         rest_density,
         v,
@@ -269,12 +281,14 @@ pub fn divergence_solve(
 }
 
 /// Constant-density solve (Alg. 3 of Bender & Koschier 2017), after the velocity prediction.
-/// `kappa` carries the warm start and, on return, the stiffness of this step.
+/// `kappa` carries the warm start (scaled by `warm`, see [`warm_scale`]) and, on return, the
+/// stiffness of this step.
 #[allow(clippy::too_many_arguments)]
 pub fn density_solve(
     view: &View,
     params: &DfsphParams,
     dt: f64,
+    warm: f64,
     density: &[f64],
     rest_density: &[f64],
     v: &mut [Vec3],
@@ -288,6 +302,7 @@ pub fn density_solve(
         params.min_density_iterations,
         params.max_iterations,
         dt,
+        warm,
         density,
         rest_density,
         v,
@@ -304,6 +319,7 @@ fn solve(
     min_iter: u32,
     max_iter: u32,
     dt: f64,
+    warm: f64,
     density: &[f64],
     rest_density: &[f64],
     v: &mut [Vec3],
@@ -344,7 +360,7 @@ fn solve(
         let vv = &*v;
         par::for_each(dk, |i, d| {
             *d = match error(i, vv) {
-                Some(e) if e > -WARM_START_DEFICIT => 0.5 * kappa[i].max(0.0),
+                Some(e) if e > -WARM_START_DEFICIT => 0.5 * warm * kappa[i].max(0.0),
                 _ => 0.0,
             };
         });
