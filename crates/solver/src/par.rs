@@ -21,6 +21,24 @@ pub fn for_each<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) + Sync) {
         });
 }
 
+/// `f(i, &mut a[i], &mut b[i])` for every i, in parallel (`a` and `b` of equal length).
+pub fn for_each2<A: Send, B: Send>(
+    a: &mut [A],
+    b: &mut [B],
+    f: impl Fn(usize, &mut A, &mut B) + Sync,
+) {
+    assert_eq!(a.len(), b.len(), "for_each2 over slices of unequal length");
+    a.par_chunks_mut(CHUNK)
+        .zip(b.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(c, (ca, cb))| {
+            let base = c * CHUNK;
+            for (k, (x, y)) in ca.iter_mut().zip(cb.iter_mut()).enumerate() {
+                f(base + k, x, y);
+            }
+        });
+}
+
 /// Like [`for_each`], and returns the sum of the values `f` returns, combined in a fixed order.
 pub fn for_each_sum<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + Sync) -> f64 {
     let partial: Vec<f64> = out

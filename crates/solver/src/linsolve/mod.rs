@@ -60,10 +60,36 @@ pub fn solve(
     params: &CgParams,
     s: &mut CgScratch,
 ) -> CgInfo {
-    let n = b.len();
-    for v in [&mut s.r, &mut s.z, &mut s.p, &mut s.q] {
-        v.resize(n, Vec3::zeros());
+    apply(x, s.product(b.len()));
+    solve_from_product(apply, inv_diag, b, x, params, s)
+}
+
+impl CgScratch {
+    /// The buffer that [`solve_from_product`] reads as A x of the initial guess (`n` long).
+    pub fn product(&mut self, n: usize) -> &mut [Vec3] {
+        for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
+            v.resize(n, Vec3::zeros());
+        }
+        &mut self.q
     }
+}
+
+/// Like [`solve`], with A x of the initial guess already in `s.product(n)` (a caller that
+/// builds the preconditioner in the same pass saves one product).
+pub fn solve_from_product(
+    apply: impl Fn(&[Vec3], &mut [Vec3]),
+    inv_diag: &[Matrix3<f64>],
+    b: &[Vec3],
+    x: &mut [Vec3],
+    params: &CgParams,
+    s: &mut CgScratch,
+) -> CgInfo {
+    let n = b.len();
+    assert_eq!(
+        s.q.len(),
+        n,
+        "CgScratch::product was not sized for this system"
+    );
     let b_norm = dot(b, b).sqrt();
     if b_norm == 0.0 {
         x.iter_mut().for_each(|v| *v = Vec3::zeros());
@@ -73,7 +99,6 @@ pub fn solve(
             converged: true,
         };
     }
-    apply(x, &mut s.q);
     {
         let q = &s.q;
         par::for_each(&mut s.r, |i, r| *r = b[i] - q[i]);

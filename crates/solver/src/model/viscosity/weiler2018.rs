@@ -240,48 +240,67 @@ impl Stage for Weiler2018 {
                         Matrix3::zeros()
                     }
                 };
-                // y = (M - dt K) x, with (K x)_i = sum_j K_ij (x_i - x_j).
+                // (K x)_i = sum_j K_ij (x_i - x_j) and, with `diag`, the block (M - dt K)_ii
+                // in the same pair loop.
+                let product = |i: usize, x: &[Vec3], diag: Option<&mut Matrix3<f64>>| -> Vec3 {
+                    let (js, gs) = nb.fluid.of(i);
+                    let mut kx = Vec3::zeros();
+                    match diag {
+                        None => {
+                            for (&j, &gf) in js.iter().zip(gs) {
+                                let j = j as usize;
+                                if !moving(j) {
+                                    continue;
+                                }
+                                let d = dom.delta(&p.x[i], &p.x[j]);
+                                kx += d * (coeff(i, j, gf, &d) * d.dot(&(x[i] - x[j])));
+                            }
+                        }
+                        Some(m) => {
+                            for (&j, &gf) in js.iter().zip(gs) {
+                                let j = j as usize;
+                                if !moving(j) {
+                                    continue;
+                                }
+                                let d = dom.delta(&p.x[i], &p.x[j]);
+                                let c = coeff(i, j, gf, &d);
+                                kx += d * (c * d.dot(&(x[i] - x[j])));
+                                *m -= d * d.transpose() * (c * dt);
+                            }
+                            if any_frozen {
+                                *m -= frozen_block(i) * dt;
+                            }
+                            *m -= wall_block(i) * dt;
+                        }
+                    }
+                    if any_frozen {
+                        kx += frozen_block(i) * x[i];
+                    }
+                    if walls {
+                        kx += wall_block(i) * x[i];
+                    }
+                    kx
+                };
+                // y = (M - dt K) x.
                 let apply = |x: &[Vec3], y: &mut [Vec3]| {
                     par::for_each(y, |i, yi| {
                         *yi = x[i] * p.mass[i];
-                        if !moving(i) {
-                            return;
+                        if moving(i) {
+                            *yi -= product(i, x, None) * dt;
                         }
-                        let (js, gs) = nb.fluid.of(i);
-                        let mut kx = Vec3::zeros();
-                        for (&j, &gf) in js.iter().zip(gs) {
-                            let j = j as usize;
-                            if !moving(j) {
-                                continue;
-                            }
-                            let d = dom.delta(&p.x[i], &p.x[j]);
-                            kx += d * (coeff(i, j, gf, &d) * d.dot(&(x[i] - x[j])));
-                        }
-                        if any_frozen {
-                            kx += frozen_block(i) * x[i];
-                        }
-                        if walls {
-                            kx += wall_block(i) * x[i];
-                        }
-                        *yi -= kx * dt;
                     });
                 };
+                // The initial guess is the predicted velocity: its product comes with the
+                // preconditioner's blocks, in one pass.
+                self.x.clear();
+                self.x.extend_from_slice(&p.v);
                 self.inv_diag.resize(n, Matrix3::identity());
-                par::for_each(&mut self.inv_diag, |i, inv| {
+                let x0 = &self.x;
+                par::for_each2(&mut self.inv_diag, self.scratch.product(n), |i, inv, yi| {
                     let mut m = Matrix3::identity() * p.mass[i];
+                    *yi = x0[i] * p.mass[i];
                     if moving(i) {
-                        let (js, gs) = nb.fluid.of(i);
-                        for (&j, &gf) in js.iter().zip(gs) {
-                            let j = j as usize;
-                            if moving(j) {
-                                let d = dom.delta(&p.x[i], &p.x[j]);
-                                m -= d * d.transpose() * (coeff(i, j, gf, &d) * dt);
-                            }
-                        }
-                        if any_frozen {
-                            m -= frozen_block(i) * dt;
-                        }
-                        m -= wall_block(i) * dt;
+                        *yi -= product(i, x0, Some(&mut m)) * dt;
                     }
                     *inv = m
                         .try_inverse()
@@ -289,9 +308,7 @@ impl Stage for Weiler2018 {
                 });
                 self.rhs.resize(n, Vec3::zeros());
                 par::for_each(&mut self.rhs, |i, b| *b = p.v[i] * p.mass[i]);
-                self.x.clear();
-                self.x.extend_from_slice(&p.v);
-                linsolve::solve(
+                linsolve::solve_from_product(
                     apply,
                     &self.inv_diag,
                     &self.rhs,
