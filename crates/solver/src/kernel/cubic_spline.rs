@@ -12,32 +12,41 @@ pub(super) fn norms(h: f64) -> (f64, f64) {
     (8.0 / (PI * h3), 48.0 / (PI * h3 * h * h))
 }
 
-// The branches below are computed both and selected (no data-dependent jump: q <= 1/2 is
-// a coin toss across a support, and a mispredicted branch costs more than the arithmetic).
-// Each value is bitwise the one of its branch.
-
 /// W / norm as a function of q = r/h.
 #[inline(always)]
 pub(super) fn shape(q: f64) -> f64 {
-    let a = 1.0 - q;
-    let inner = 6.0 * q * q * (q - 1.0) + 1.0;
-    let outer = 2.0 * a * a * a;
-    let v = if q <= 0.5 { inner } else { outer };
-    if q < 1.0 { v } else { 0.0 }
+    if q <= 0.5 {
+        6.0 * q * q * (q - 1.0) + 1.0
+    } else if q < 1.0 {
+        let a = 1.0 - q;
+        2.0 * a * a * a
+    } else {
+        0.0
+    }
 }
 
 /// ((dW/dr)/r) / grad_norm as a function of q: dW/dq = 8/(pi h^3) * 6 * {3q^2 - 2q; -(1-q)^2}.
 #[inline(always)]
 pub(super) fn grad_shape(q: f64) -> f64 {
-    let a = 1.0 - q;
-    let inner = 3.0 * q - 2.0;
-    let outer = -a * a / q;
-    let v = if q <= 0.5 { inner } else { outer };
-    if q < 1.0 { v } else { 0.0 }
+    if q <= 0.5 {
+        3.0 * q - 2.0
+    } else if q < 1.0 {
+        let a = 1.0 - q;
+        -a * a / q
+    } else {
+        0.0
+    }
 }
 
 /// (shape, grad_shape) in one evaluation (the neighbour search's pair evaluation).
 #[inline(always)]
 pub(super) fn shape_and_grad(q: f64) -> (f64, f64) {
-    (shape(q), grad_shape(q))
+    if q <= 0.5 {
+        (6.0 * q * q * (q - 1.0) + 1.0, 3.0 * q - 2.0)
+    } else if q < 1.0 {
+        let a = 1.0 - q;
+        (2.0 * a * a * a, -a * a / q)
+    } else {
+        (0.0, 0.0)
+    }
 }
