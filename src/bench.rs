@@ -250,6 +250,9 @@ pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::S
             run_peak
         };
         out.insert("peak_rss_bytes".into(), peak as f64);
+        let budget = crate::scene::memory_budget_bytes(n, solver.boundary.len());
+        out.insert("memory_budget_bytes".into(), budget as f64);
+        out.insert("peak_over_budget".into(), peak as f64 / budget as f64);
         out.insert("peak_bytes_per_particle".into(), peak as f64 / n as f64);
         out.insert(
             "setup_peak_bytes_per_particle".into(),

@@ -342,6 +342,10 @@ fn main() -> ExitCode {
                         "  estimated memory    {:.1} MiB",
                         r.estimated_memory_bytes as f64 / 1048576.0
                     );
+                    println!(
+                        "  memory budget       {:.1} MiB (1 KiB per fluid, 256 B per wall or substrate particle)",
+                        r.memory_budget_bytes as f64 / 1048576.0
+                    );
                     ExitCode::SUCCESS
                 }
                 Err(e) => fail(2, &e.to_string()),
@@ -401,6 +405,13 @@ fn main() -> ExitCode {
                     );
                     if let Some(b) = r.get("peak_bytes_per_particle") {
                         println!("  peak memory per particle     {:.0} B", b);
+                    }
+                    if let Some(f) = r.get("peak_over_budget") {
+                        println!(
+                            "  peak memory over budget      {:.1} % of {:.1} MiB (1 KiB per fluid, 256 B per static particle)",
+                            100.0 * f,
+                            r["memory_budget_bytes"] / 1048576.0
+                        );
                     }
                     for (k, v) in r.iter().filter(|(k, _)| k.starts_with("time_")) {
                         println!(

@@ -29,8 +29,16 @@ pub const BYTES_PER_FLUID: usize = 1100;
 pub const BYTES_PER_WALL: usize = 140;
 /// Estimated peak bytes per substrate particle: a wall particle's plus the thermal state
 /// and static half lists of `SubstrateHeat` (13 pairs of 8 B) and the heat stage's scratch
-/// (`splat bench --substrate` measures 206 B over the `--heat` scene).
-pub const BYTES_PER_SUBSTRATE: usize = 220;
+/// (`splat bench --substrate` measures 206 B over the `--heat` scene; preheated_900K at the
+/// paper level, frames and checkpoints written, peaks at 597 MB: 264 B per substrate
+/// particle beside 1,100 B per fluid one).
+pub const BYTES_PER_SUBSTRATE: usize = 265;
+
+/// Issue 8's memory budget [B]: 1 KiB per fluid particle and 256 B per static (wall or
+/// substrate) particle. `splat check` and `splat bench` print peak memory against it.
+pub fn memory_budget_bytes(fluid: usize, static_particles: usize) -> usize {
+    1024 * fluid + 256 * static_particles
+}
 
 fn v3(a: [f64; 3]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
@@ -611,6 +619,8 @@ pub struct CheckReport {
     pub substrate_particles: usize,
     pub estimated_steps: u64,
     pub estimated_memory_bytes: usize,
+    /// [`memory_budget_bytes`] of the case's particles.
+    pub memory_budget_bytes: usize,
     /// Each rough wall or substrate surface.
     pub surfaces: Vec<SurfaceReport>,
 }
@@ -716,5 +726,6 @@ pub fn check(case: &Case, level: Level) -> Result<CheckReport, crate::case::Case
         estimated_memory_bytes: nf * BYTES_PER_FLUID
             + nb * BYTES_PER_WALL
             + ns * BYTES_PER_SUBSTRATE,
+        memory_budget_bytes: memory_budget_bytes(nf, nb + ns),
     })
 }

@@ -139,6 +139,13 @@ fn check_prints_counts_as_json() {
         assert!(v[k].as_f64().unwrap() >= 0.0, "{k}");
     }
     assert!(v["particles"].as_u64().unwrap() > 2000);
+    // Issue 8's budget: 1 KiB per fluid particle, 256 B per wall or substrate particle.
+    let count = |k: &str| v[k].as_u64().unwrap();
+    assert_eq!(
+        count("memory_budget_bytes"),
+        1024 * count("fluid_particles")
+            + 256 * (count("boundary_particles") + count("substrate_particles"))
+    );
 }
 
 #[test]
