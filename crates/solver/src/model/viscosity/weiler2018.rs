@@ -241,7 +241,8 @@ impl Stage for Weiler2018 {
                     }
                 };
                 // (K x)_i = sum_j K_ij (x_i - x_j) and, with `diag`, the block (M - dt K)_ii
-                // in the same pair loop.
+                // in the same pair loop. Two loops, so that the CG's products carry no
+                // per-pair test of `diag`.
                 let product = |i: usize, x: &[Vec3], diag: Option<&mut Matrix3<f64>>| -> Vec3 {
                     let (js, gs) = nb.fluid.of(i);
                     let mut kx = Vec3::zeros();
