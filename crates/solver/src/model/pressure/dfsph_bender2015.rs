@@ -125,15 +125,11 @@ impl View<'_> {
         let gamma = self.nb.gamma();
         match gamma {
             None => {
+                // Rigid neighbours mirror the pressure like walls: their dk is 0 (the solve
+                // never gives a particle that is not fluid an increment).
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    // Rigid neighbours mirror the pressure like walls.
-                    let kj = if self.phase[j] == Phase::Fluid {
-                        dk[j]
-                    } else {
-                        0.0
-                    };
-                    a += self.grad(i, &self.x[j], gf) * (self.rest_volume[j] * (ki + kj));
+                    a += self.grad(i, &self.x[j], gf) * (self.rest_volume[j] * (ki + dk[j]));
                 }
             }
             Some(g) => {
