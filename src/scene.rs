@@ -284,8 +284,17 @@ fn overlaps(
     // Points of walls (owner: wall index) and of fluid bodies (owner: body index):
     // (is a wall point, owner, index).
     let mut grid = crate::grid::HashGrid::new(s);
+    // Only wall points within a cell of the fluid's bounding box can be near a fluid point
+    // (the rest of a 1.88M-particle substrate would cost 100 MB of grid).
+    let (lo, hi) = fluid.iter().fold(
+        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    let (lo, hi) = (lo - Vec3::repeat(s), hi + Vec3::repeat(s));
     for (k, p) in walls.x.iter().enumerate() {
-        grid.insert(p, (true, walls.wall[k] as usize, k));
+        if (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]) {
+            grid.insert(p, (true, walls.wall[k] as usize, k));
+        }
     }
     for (i, p) in fluid.iter().enumerate() {
         grid.insert(p, (false, body_of[i], i));

@@ -53,11 +53,16 @@ impl BoundarySet {
     ) -> Self {
         let mut grid = CellGrid::default();
         grid.build(spec, &x);
-        // Store the particles in grid order so that index k is sorted position k.
-        let order: Vec<usize> = grid.z_order().map(|i| i as usize).collect();
-        let x: Vec<Vec3> = order.iter().map(|&i| x[i]).collect();
-        let wall: Vec<u16> = order.iter().map(|&i| wall[i]).collect();
-        let volume: Vec<Option<f64>> = order.iter().map(|&i| volume[i]).collect();
+        // Store the particles in grid order so that index k is sorted position k. Each input
+        // is freed once permuted (a 1.88M-particle substrate's are 79 MB).
+        fn permuted<T: Copy>(v: Vec<T>, order: &[u32]) -> Vec<T> {
+            order.iter().map(|&i| v[i as usize]).collect()
+        }
+        let order: Vec<u32> = grid.z_order().collect();
+        let x = permuted(x, &order);
+        let wall = permuted(wall, &order);
+        let volume = permuted(volume, &order);
+        drop(order);
         grid.build(spec, &x);
         debug_assert!(grid.z_order().enumerate().all(|(k, i)| k == i as usize));
         let akinci = if volume.iter().any(Option::is_none) {

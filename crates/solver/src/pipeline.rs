@@ -91,7 +91,11 @@ impl WallParticles {
                 .iter()
                 .map(|&v| if akinci { None } else { Some(v) }),
         );
-        self.x.extend(sample.x);
+        if self.x.is_empty() {
+            self.x = sample.x;
+        } else {
+            self.x.extend(sample.x);
+        }
     }
 }
 

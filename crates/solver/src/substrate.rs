@@ -111,13 +111,17 @@ impl SubstrateHeat {
             .filter(|&k| s.substrate[k as usize] != NONE)
             .collect();
         let cells = Cells::new(&members, x, kernel, domain);
-        // Pass 1: gamma_k = min(1, -3 / sum_l V_l |x_kl|^2 gf_kl) and the full-support bound.
+        // Pass 1: gamma_k = min(1, -3 / sum_l V_l |x_kl|^2 gf_kl), the full-support bound and
+        // the number of half pairs (so that pass 2 allocates them once: grown by doubling,
+        // the 196 MB of pairs of a 1.88M-particle substrate peaked at twice that).
         let vol = &boundary.volume;
+        let mut half_pairs = 0usize;
         for &k in &members {
             let (mut trace, mut sum) = (0.0, 0.0);
             cells.partners(k, x, kernel, domain, |l, r, gf| {
                 trace += vol[l as usize] * r * r * gf;
                 sum -= vol[l as usize] * gf;
+                half_pairs += (l > k) as usize;
             });
             s.gamma[k as usize] = if trace < 0.0 {
                 (-3.0 / trace).min(1.0)
@@ -127,6 +131,7 @@ impl SubstrateHeat {
             s.full_support_sum = s.full_support_sum.max(sum);
         }
         // Pass 2: the half lists, partners in increasing order.
+        s.pairs.reserve_exact(half_pairs);
         s.offsets.push(0);
         let mut list: Vec<(u32, f32)> = Vec::new();
         let mut at = 0usize;
