@@ -30,9 +30,8 @@ pub const BYTES_PER_WALL: usize = 140;
 /// Estimated peak bytes per substrate particle: a wall particle's plus the thermal state
 /// and static half lists of `SubstrateHeat` (13 pairs of 8 B) and the heat stage's scratch
 /// (`splat bench --substrate` measures 206 B over the `--heat` scene; preheated_900K at the
-/// paper level, frames and checkpoints written, peaks at 597 MB: 264 B per substrate
-/// particle beside 1,100 B per fluid one).
-pub const BYTES_PER_SUBSTRATE: usize = 265;
+/// paper level peaks at 505 MB: 215 B per substrate particle beside 1,100 B per fluid one).
+pub const BYTES_PER_SUBSTRATE: usize = 220;
 
 /// Issue 8's memory budget [B]: 1 KiB per fluid particle and 256 B per static (wall or
 /// substrate) particle. `splat check` and `splat bench` print peak memory against it.
