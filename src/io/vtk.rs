@@ -84,7 +84,7 @@ pub fn write_vtu_subset(
     fields: &[Field],
     subset: Option<&[u32]>,
 ) -> io::Result<()> {
-    check_fields(points, fields, subset)?;
+    // encode_vtu_to checks the fields before writing; on error the target stays untouched.
     write_atomic_with(path, |w| encode_vtu_to(w, points, fields, subset))
 }
 

@@ -112,8 +112,8 @@ impl SubstrateHeat {
             .collect();
         let cells = Cells::new(&members, x, kernel, domain);
         // Pass 1: gamma_k = min(1, -3 / sum_l V_l |x_kl|^2 gf_kl), the full-support bound and
-        // the number of half pairs (so that pass 2 allocates them once: grown by doubling,
-        // the 196 MB of pairs of a 1.88M-particle substrate peaked at twice that).
+        // the number of half pairs (pass 2 allocates them once; measured, this did not lower
+        // the set-up peak, which came from elsewhere).
         let vol = &boundary.volume;
         let mut half_pairs = 0usize;
         for &k in &members {
