@@ -75,6 +75,59 @@ fn fourier_mode_decays_at_alpha_k_squared() {
     assert!(stage.substeps >= 1);
 }
 
+/// Decay rate [1/s] of the mode sin(k z) of the temperatures about T0 = 500 K from `a` to
+/// `b` over `dt`.
+fn mode_rate(a: &ParticleSet, b: &ParticleSet, dt: f64) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..a.len() {
+        let f = a.temperature[i] - 500.0;
+        num += (b.temperature[i] - a.temperature[i]) * f;
+        den += f * f;
+    }
+    -num / den / dt
+}
+
+/// Rigidified particles conduct through the partners recorded when they froze (the search
+/// lists none of them here: it lists only fluid partners), with the same moment
+/// normalisation: the frozen periodic lattice decays at the fluid lattice's rate times the
+/// squared ratio of their volumes (rest volume against m / rho). Measured: equal to 1.2e-13;
+/// with gamma = 1 for rigid particles it is 2.0 % faster.
+#[test]
+fn frozen_lattice_conducts_like_the_fluid_one() {
+    let s = 2.0 * R;
+    let l = 20.0 * s;
+    let mut p = ParticleSet::default();
+    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
+        p.push_fluid(x, Vec3::zeros(), s * s * s, 1000.0, 0);
+    }
+    let k = 2.0 * std::f64::consts::PI / l;
+    for i in 0..p.len() {
+        p.temperature[i] = 500.0 + 100.0 * (k * p.x[i].z).sin();
+    }
+    let mut fluid = common::periodic_solver(R, l, p);
+    let (c, lambda) = (1000.0, 50.0);
+    let dt = 0.01 / (lambda / (1000.0 * c) * k * k);
+    let mut stage = Brookshaw1985::new(vec![constant(c, lambda)], vec![]);
+    stage.init_enthalpy(&mut fluid.particles);
+    // Everything is below this solidus: the first step freezes the whole lattice.
+    stage.solidus = Some(vec![Some(1e4)]);
+    let out = run(&fluid, &mut stage, dt, 1);
+    assert_eq!(stage.frozen, fluid.particles.len());
+    let fluid_rate = mode_rate(&out[0], &out[1], dt);
+    let volume_ratio = fluid.particles.mass[0] / fluid.particles.density[0] / (s * s * s);
+    // A new search over the frozen lattice lists no partners at all.
+    let frozen = common::periodic_solver(R, l, out[1].clone());
+    assert_eq!(frozen.neighbours().fluid.pairs(), 0);
+    let after = run(&frozen, &mut stage, dt, 1);
+    let frozen_rate = mode_rate(&after[0], &after[1], dt);
+    // dT_i = V_i V_j ... / m_i: V^2 / m either way, V = m / rho for fluid particles.
+    let want = fluid_rate / (volume_ratio * volume_ratio);
+    assert!(
+        (frozen_rate / want - 1.0).abs() < 1e-9,
+        "frozen lattice decays at {frozen_rate}, the fluid one at {fluid_rate} (volume ratio {volume_ratio})"
+    );
+}
+
 /// An isolated jittered blob of two materials with temperature-dependent conductivities, a
 /// latent-heat segment and temperatures from 300 K to 2500 K conserves its total enthalpy to
 /// 1e-10 relative per step, and no wall exchanges heat.
