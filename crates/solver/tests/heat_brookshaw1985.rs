@@ -58,14 +58,7 @@ fn fourier_mode_decays_at_alpha_k_squared() {
     stage.init_enthalpy(&mut solver.particles);
     let dt = 0.01 / (alpha * k * k);
     let out = run(&solver, &mut stage, dt, 1);
-    let (a, b) = (&out[0], &out[1]);
-    let (mut num, mut den) = (0.0, 0.0);
-    for i in 0..a.len() {
-        let f = a.temperature[i] - 500.0;
-        num += (b.temperature[i] - a.temperature[i]) * f;
-        den += f * f;
-    }
-    let rate = -num / den / dt;
+    let rate = mode_rate(&out[0], &out[1], dt);
     let exact = alpha * k * k;
     assert!(
         (rate / exact - 1.0).abs() < 0.02,
