@@ -40,6 +40,12 @@ macro_rules! view {
     };
 }
 
+/// The fraction by which a step may exceed the CFL step to land on an output time. Output
+/// times a whole number of steps apart leave a last gap a rounding error above one step
+/// (2e-3 s + 1e-17 s); halving it gave two half steps, whose pressure field (the hydrostatic
+/// column's, at the output times) was 16 to 31 % off instead of 0.5 to 2 %.
+pub const LANDING_STRETCH: f64 = 1e-6;
+
 /// Solver settings (SI units).
 #[derive(Clone, Copy, Debug)]
 pub struct SolverParams {
@@ -415,8 +421,9 @@ impl Solver {
         let (dt, clamped) = self.choose_dt();
         // Land on `cap` without a sliver of a step: where the step would leave less than one
         // step before `cap`, take half the gap. A sliver (4e-12 s after 3e-9 s steps) makes
-        // the density solve remove its error within it, kicking at e h / dt.
-        let dt = if cap <= dt {
+        // the density solve remove its error within it, kicking at e h / dt. A gap a rounding
+        // error above one step is taken whole (LANDING_STRETCH), not as two half steps.
+        let dt = if cap <= dt * (1.0 + LANDING_STRETCH) {
             cap
         } else if cap < 2.0 * dt {
             0.5 * cap

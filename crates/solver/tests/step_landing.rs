@@ -70,6 +70,33 @@ fn steps_land_on_output_times_without_slivers() {
     );
 }
 
+/// Output times a whole number of steps apart are landed on in whole steps: the remainder
+/// after the last whole step is then a rounding error above a step (or below), and must not
+/// be halved into two half steps. The hydrostatic column at the coarse level (dt_max 2e-3 s,
+/// outputs every 0.05 s) took two 1e-3 s steps at the end of 12 of its 20 intervals, and its
+/// pressure at those output times was 16 to 31 % off instead of 0.5 to 2 %.
+#[test]
+fn outputs_a_whole_number_of_steps_apart_take_whole_steps() {
+    let dt = 2e-3;
+    let mut s = compressed_blob(dt);
+    let every = 0.05;
+    let mut steps = Vec::new();
+    for k in 1..=20 {
+        let out = k as f64 * every;
+        while s.time() < out - 1e-9 * every {
+            let info = s.step_capped(out - s.time()).unwrap();
+            steps.push(info.dt);
+        }
+    }
+    assert_eq!(
+        steps.len(),
+        500,
+        "steps {:?}",
+        &steps[..30.min(steps.len())]
+    );
+    assert!(steps.iter().all(|&h| (h / dt - 1.0).abs() < 1e-9));
+}
+
 #[test]
 fn warm_scale_shrinks_only_when_the_step_grows() {
     assert_eq!(warm_scale(None, 1e-9), 1.0);
