@@ -35,22 +35,29 @@ fn constant(c: f64, lambda: f64) -> HeatMaterial {
     )
 }
 
+/// The periodic test lattice: spacing 2R, 20 spacings per edge l, at T = 500 K + 100 K
+/// sin(k z) with k = 2 pi / l. Returns (particles, l, k).
+fn sine_lattice() -> (ParticleSet, f64, f64) {
+    let s = 2.0 * R;
+    let l = 20.0 * s;
+    let k = 2.0 * std::f64::consts::PI / l;
+    let mut p = ParticleSet::default();
+    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
+        p.push_fluid(x, Vec3::zeros(), s * s * s, 1000.0, 0);
+    }
+    for i in 0..p.len() {
+        p.temperature[i] = 500.0 + 100.0 * (k * p.x[i].z).sin();
+    }
+    (p, l, k)
+}
+
 /// A fully periodic lattice with T = T0 + dT sin(2 pi z / L) decays at alpha k^2 within 2 %
 /// (Brookshaw's Laplacian with the moment normalisation, 20 lattice spacings per
 /// wavelength: measured 0.988; 0.968 at 10 and 0.993 at 40 spacings, and 1.008 at 20
 /// without the normalisation).
 #[test]
 fn fourier_mode_decays_at_alpha_k_squared() {
-    let s = 2.0 * R;
-    let l = 20.0 * s;
-    let mut p = ParticleSet::default();
-    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
-        p.push_fluid(x, Vec3::zeros(), s * s * s, 1000.0, 0);
-    }
-    let k = 2.0 * std::f64::consts::PI / l;
-    for i in 0..p.len() {
-        p.temperature[i] = 500.0 + 100.0 * (k * p.x[i].z).sin();
-    }
+    let (p, l, k) = sine_lattice();
     let mut solver = common::periodic_solver(R, l, p);
     let (c, lambda) = (1000.0, 50.0);
     let alpha = lambda / (1000.0 * c);
@@ -87,16 +94,8 @@ fn mode_rate(a: &ParticleSet, b: &ParticleSet, dt: f64) -> f64 {
 /// with gamma = 1 for rigid particles it is 2.0 % faster.
 #[test]
 fn frozen_lattice_conducts_like_the_fluid_one() {
+    let (p, l, k) = sine_lattice();
     let s = 2.0 * R;
-    let l = 20.0 * s;
-    let mut p = ParticleSet::default();
-    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
-        p.push_fluid(x, Vec3::zeros(), s * s * s, 1000.0, 0);
-    }
-    let k = 2.0 * std::f64::consts::PI / l;
-    for i in 0..p.len() {
-        p.temperature[i] = 500.0 + 100.0 * (k * p.x[i].z).sin();
-    }
     let mut fluid = common::periodic_solver(R, l, p);
     let (c, lambda) = (1000.0, 50.0);
     let dt = 0.01 / (lambda / (1000.0 * c) * k * k);
