@@ -97,7 +97,8 @@ fn phases(c: &mut Criterion) {
 
     let mut scratch = dfsph::Scratch::default();
     scratch.resize(p.len());
-    dfsph::compute_factor(&view!(s), &mut scratch.alpha);
+    let mut gradient = vec![Vec3::zeros(); p.len()];
+    dfsph::compute_factor(&view!(s), &mut scratch.alpha, &mut gradient);
     let one = DfsphParams {
         density_tolerance: 1e-12,
         max_iterations: 1,

@@ -352,8 +352,12 @@ impl Solver {
                 &p.rest_density,
             );
         }
+        // The volume gradient lives with the lists it was summed over (CSF reads it).
+        let mut gradient = std::mem::take(&mut self.neighbours.volume_gradient);
+        gradient.resize(self.particles.len(), Vec3::zeros());
         let view = view!(self);
-        dfsph::compute_factor(&view, &mut self.scratch.alpha);
+        dfsph::compute_factor(&view, &mut self.scratch.alpha, &mut gradient);
+        self.neighbours.volume_gradient = gradient;
         self.times.neighbour_search += (t1 - t0).as_secs_f64();
         self.times.density += t1.elapsed().as_secs_f64();
     }

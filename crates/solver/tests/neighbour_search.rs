@@ -296,6 +296,7 @@ fn check_against_brute_force(
                     prop_assert!(r >= h * (1.0 - 1e-12), "rigid {} misses {} at {}", i, j, r);
                 }
             }
+            check_kernel_values(nb, domain, kernel, x, i)?;
             continue;
         }
         // The kernel sum (weights 1 here) covers exactly the listed pairs.
@@ -366,9 +367,35 @@ fn check_against_brute_force(
                 );
             }
         }
+        check_kernel_values(nb, domain, kernel, x, i)?;
     }
     prop_assert_eq!(nb.fluid.pairs(), fluid_pairs);
     prop_assert_eq!(nb.boundary.pairs(), boundary_pairs);
+    Ok(())
+}
+
+/// The fluid list of particle `i` keeps W_ij beside each pair, bitwise `kernel.w(r)`.
+fn check_kernel_values(
+    nb: &Neighbours,
+    domain: &Domain,
+    kernel: &Kernel,
+    x: &[Vec3],
+    i: usize,
+) -> Result<(), TestCaseError> {
+    let (idx, ws) = nb.fluid.of_kernel(i);
+    prop_assert_eq!(idx, nb.fluid.of(i).0);
+    for (&j, &w) in idx.iter().zip(ws) {
+        let r = domain.delta(&x[i], &x[j as usize]).norm();
+        prop_assert!(
+            w.to_bits() == kernel.w(r).to_bits(),
+            "pair ({}, {}): W {:e}, kernel.w({:e}) = {:e}",
+            i,
+            j,
+            w,
+            r,
+            kernel.w(r)
+        );
+    }
     Ok(())
 }
 
@@ -396,6 +423,9 @@ fn assert_identical(a: &Neighbours, b: &Neighbours, n: usize) -> Result<(), Test
             let gb: Vec<u64> = lb.1.iter().map(|g| g.to_bits()).collect();
             prop_assert_eq!(ga, gb, "particle {}: grad factors differ", i);
         }
+        let wa: Vec<u64> = a.fluid.of_kernel(i).1.iter().map(|w| w.to_bits()).collect();
+        let wb: Vec<u64> = b.fluid.of_kernel(i).1.iter().map(|w| w.to_bits()).collect();
+        prop_assert_eq!(wa, wb, "particle {}: kernel values differ", i);
     }
     Ok(())
 }

@@ -67,3 +67,69 @@ fn capillary_force_on_a_sphere_points_inwards_with_no_net_force() {
     assert!(outward < 0.05 * total, "outward part {outward} of {total}");
     assert!(net.norm() < 1e-6 * total, "net {net:?}");
 }
+
+/// The colour gradient CSF reads, `Neighbours::volume_gradient` (set with the DFSPH factor),
+/// is sum_j V_j grad W_ij over every fluid and rigid neighbour and every wall particle, by
+/// brute force, and zero for particles that are not fluid.
+#[test]
+fn volume_gradient_is_the_colour_gradient_over_both_lists() {
+    let (r, rho) = (0.0005, 1000.0);
+    let s = 2.0 * r;
+    let mut p = ParticleSet::default();
+    // A droplet of radius 4 mm resting 0.5 mm above the floor of a closed box.
+    for x in sampling::sphere(Vec3::new(0.0, 0.0, 0.0045), 0.008, s) {
+        p.push_fluid(x, Vec3::zeros(), s * s * s, rho, 0);
+    }
+    // A few frozen particles inside the droplet: fluid neighbours count them.
+    for i in (0..p.len()).step_by(7) {
+        p.phase[i] = splat_solver::state::Phase::Rigid;
+    }
+    let mut walls = WallParticles::default();
+    walls.push(
+        0,
+        sampling::box_walls(
+            Vec3::new(-0.006, -0.006, 0.0),
+            Vec3::new(0.006, 0.006, 0.012),
+            s,
+            1,
+            false,
+        ),
+        false,
+    );
+    let domain = Domain {
+        min: Vec3::repeat(-0.02),
+        max: Vec3::repeat(0.02),
+        periodic: [false; 3],
+    };
+    let solver = Solver::new(common::params(r, Vec3::zeros()), domain, p, walls).unwrap();
+    let (p, k) = (&solver.particles, solver.kernel());
+    let (bx, bvol) = (solver.boundary.x(), &solver.boundary.volume);
+    let h = k.support_radius();
+    let g = &solver.neighbours().volume_gradient;
+    let (mut fluid, mut walled) = (0, 0);
+    for (i, gi) in g.iter().enumerate() {
+        if p.phase[i] != splat_solver::state::Phase::Fluid {
+            assert_eq!(*gi, Vec3::zeros(), "particle {i} is not fluid");
+            continue;
+        }
+        let mut want = Vec3::zeros();
+        for j in (0..p.len()).filter(|&j| j != i) {
+            want += k.grad(p.x[i] - p.x[j]) * p.rest_volume[j];
+        }
+        let mut wall = Vec3::zeros();
+        for (xk, vk) in bx.iter().zip(bvol) {
+            wall += k.grad(p.x[i] - xk) * *vk;
+        }
+        walled += (wall.norm() > 0.0) as usize;
+        want += wall;
+        assert!(
+            (gi - want).norm() * h < 1e-12,
+            "particle {i}: {gi:?} against {want:?}"
+        );
+        fluid += 1;
+    }
+    assert!(
+        fluid > 200 && walled >= 5,
+        "{fluid} fluid, {walled} by the walls"
+    );
+}

@@ -41,20 +41,21 @@ impl Stage for Xsph {
 
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &*ctx.particles;
-        let (k, d, c) = (ctx.kernel, ctx.domain, self.coefficient);
+        let c = self.coefficient;
         self.dv.resize(p.len(), Vec3::zeros());
         par::for_each(&mut self.dv, |i, dv| {
             *dv = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {
                 return;
             }
-            for &j in ctx.neighbours.fluid.of(i).0 {
+            let (vi, rho_i) = (p.v[i], p.density[i]);
+            let (js, ws) = ctx.neighbours.fluid.of_kernel(i);
+            for (&j, &w) in js.iter().zip(ws) {
                 let j = j as usize;
                 if p.phase[j] != Phase::Fluid {
                     continue;
                 }
-                let w = k.w(d.delta(&p.x[i], &p.x[j]).norm());
-                *dv += (p.v[j] - p.v[i]) * (2.0 * p.mass[j] / (p.density[i] + p.density[j]) * w);
+                *dv += (p.v[j] - vi) * (2.0 * p.mass[j] / (rho_i + p.density[j]) * w);
             }
             *dv *= c;
         });

@@ -24,6 +24,11 @@ pub(super) struct Candidates {
     wt: Vec<f64>,
     hit: Vec<u32>,
     hit_r2: Vec<f64>,
+    /// The hits' neighbour indices, (dW/dr)/r and W, compacted (self excluded), copied to
+    /// the lists in bulk.
+    out_j: Vec<u32>,
+    out_gf: Vec<f64>,
+    out_w: Vec<f64>,
 }
 
 thread_local! {
@@ -44,6 +49,9 @@ impl Candidates {
             self.id.resize(n, 0);
             self.hit.resize(n, 0);
             self.hit_r2.resize(n, 0.0);
+            self.out_j.resize(n, 0);
+            self.out_gf.resize(n, 0.0);
+            self.out_w.resize(n, 0.0);
         }
     }
 
@@ -96,9 +104,11 @@ impl Candidates {
     }
 
     /// Appends the neighbours of `xi` (squared support `h2`, `skip` excluded: u32::MAX for
-    /// none) to `out` and returns (sum wt_j W_ij, sum wt_j r_ij^2 (dW/dr)/r) over them.
+    /// none) to `out`, with their kernel values if `keep_w`, and returns (sum wt_j W_ij,
+    /// sum wt_j r_ij^2 (dW/dr)/r) over them.
     /// Periodic domains take the minimum image of every candidate.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn scan(
         &mut self,
         xi: &Vec3,
@@ -106,6 +116,7 @@ impl Candidates {
         h2: f64,
         periodic: Option<&Domain>,
         kernel: &Kernel,
+        keep_w: bool,
         out: &mut ChunkLists,
     ) -> (f64, f64) {
         let n = self.len;
@@ -142,18 +153,33 @@ impl Candidates {
                 }
             }
         }
+        // Kernel values of the hits into fixed buffers, self dropped by not advancing m
+        // (its weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
+        let (oj, ogf, ow) = (
+            &mut self.out_j[..cnt],
+            &mut self.out_gf[..cnt],
+            &mut self.out_w[..cnt],
+        );
         let (mut s, mut t) = (0.0, 0.0);
+        let mut m = 0usize;
         for (&k, &r2) in hit[..cnt].iter().zip(&hit_r2[..cnt]) {
-            let j = self.id[k as usize];
-            if j == skip {
-                continue;
-            }
+            let k = k as usize;
+            let j = self.id[k];
             let (w, gf) = kernel.pair(r2.sqrt());
-            out.index.push(j);
-            out.grad_factor.push(gf);
-            let wt = self.wt[k as usize];
+            let c = m.min(cnt - 1);
+            oj[c] = j;
+            ogf[c] = gf;
+            ow[c] = w;
+            let keep = j != skip;
+            m += keep as usize;
+            let wt = if keep { self.wt[k] } else { 0.0 };
             s += wt * w;
             t += wt * r2 * gf;
+        }
+        out.index.extend_from_slice(&oj[..m]);
+        out.grad_factor.extend_from_slice(&ogf[..m]);
+        if keep_w {
+            out.kernel.extend_from_slice(&ow[..m]);
         }
         (s, t)
     }

@@ -13,6 +13,9 @@ pub struct ChunkLists {
     pub index: Vec<u32>,
     /// (dW/dr)/r [m^-5] of each pair.
     pub grad_factor: Vec<f64>,
+    /// W_ij [m^-3] of each pair, where the lists keep it (the fluid lists: XSPH and the CSF
+    /// normals' smoothing read it); empty otherwise.
+    pub kernel: Vec<f64>,
 }
 
 impl ChunkLists {
@@ -22,20 +25,37 @@ impl ChunkLists {
         self.offsets.push(0);
         self.index.clear();
         self.grad_factor.clear();
+        self.kernel.clear();
+    }
+
+    /// Reserves room for `extra` more pairs (and their kernel values if `keep_w`).
+    pub fn reserve_exact(&mut self, extra: usize, keep_w: bool) {
+        self.index.reserve_exact(extra);
+        self.grad_factor.reserve_exact(extra);
+        if keep_w {
+            self.kernel.reserve_exact(extra);
+        }
     }
 
     /// Keeps only the entries from `start` on whose index passes `keep`.
     pub fn retain_from(&mut self, start: usize, keep: impl Fn(u32) -> bool) {
+        let has_w = self.kernel.len() == self.index.len();
         let mut w = start;
         for r in start..self.index.len() {
             if keep(self.index[r]) {
                 self.index[w] = self.index[r];
                 self.grad_factor[w] = self.grad_factor[r];
+                if has_w {
+                    self.kernel[w] = self.kernel[r];
+                }
                 w += 1;
             }
         }
         self.index.truncate(w);
         self.grad_factor.truncate(w);
+        if has_w {
+            self.kernel.truncate(w);
+        }
     }
 
     /// Closes the current particle's run.
@@ -61,6 +81,16 @@ impl NeighbourLists {
         (&c.index[a..b], &c.grad_factor[a..b])
     }
 
+    /// Neighbours of particle `i` with their kernel values: (indices, W_ij). Only for lists
+    /// that keep them (the fluid lists of [`crate::neighbour::Neighbours`]).
+    #[inline(always)]
+    pub fn of_kernel(&self, i: usize) -> (&[u32], &[f64]) {
+        let c = &self.chunks[i / CHUNK];
+        let l = i % CHUNK;
+        let (a, b) = (c.offsets[l] as usize, c.offsets[l + 1] as usize);
+        (&c.index[a..b], &c.kernel[a..b])
+    }
+
     /// Number of neighbours of particle `i`.
     #[inline]
     pub fn count(&self, i: usize) -> usize {
@@ -79,7 +109,9 @@ impl NeighbourLists {
         self.chunks
             .iter()
             .map(|c| {
-                c.offsets.capacity() * 4 + c.index.capacity() * 4 + c.grad_factor.capacity() * 8
+                c.offsets.capacity() * 4
+                    + c.index.capacity() * 4
+                    + (c.grad_factor.capacity() + c.kernel.capacity()) * 8
             })
             .sum()
     }

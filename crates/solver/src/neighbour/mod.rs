@@ -37,6 +37,10 @@ pub struct Neighbours {
     /// [`crate::model::gradient_correction_bonet1999::renormalise`] (`gamma_ready`), the
     /// pressure-gradient factor gamma_i instead.
     pub gradient_trace: Vec<f64>,
+    /// Per fluid particle: sum_j V_j grad W_ij over both lists with rest and boundary volumes
+    /// [1/m] (the CSF colour gradient), set with the DFSPH factor
+    /// ([`crate::model::pressure::dfsph_bender2015::compute_factor`]); zero elsewhere.
+    pub volume_gradient: Vec<Vec3>,
     /// Whether `gradient_trace` holds gamma_i (set by the renormalisation, cleared by a
     /// search).
     pub gamma_ready: bool,
@@ -84,6 +88,8 @@ impl Neighbours {
                     other: &CellGrid,
                     wt: &[f64],
                     skip_self: bool| {
+            // The fluid lists keep W_ij too (XSPH, CSF normals); the boundary lists do not.
+            let keep_w = skip_self;
             // Rigid particles list their fluid neighbours (heat, and the pairs' symmetry)
             // but never other rigid or boundary particles: static among themselves.
             let listed = |i: usize| match phase[i] {
@@ -102,8 +108,7 @@ impl Neighbours {
                     let (len, cap) = (out.index.len(), out.index.capacity());
                     out.clear();
                     if cap < len + len / 10 {
-                        out.index.reserve_exact(len + len / 10);
-                        out.grad_factor.reserve_exact(len + len / 10);
+                        out.reserve_exact(len + len / 10, keep_w);
                     }
                     // Consecutive particles mostly share a cell (Z-order): gather its
                     // neighbour cells' points once per run.
@@ -135,8 +140,7 @@ impl Neighbours {
                                 // outgrow their reserve (compression at impact).
                                 if out.index.capacity() - out.index.len() < 512 {
                                     let extra = (out.index.capacity() / 8).max(1024);
-                                    out.index.reserve_exact(extra);
-                                    out.grad_factor.reserve_exact(extra);
+                                    out.reserve_exact(extra, keep_w);
                                 }
                                 if grid.cell_of(i) != cell {
                                     cell = grid.cell_of(i);
@@ -150,7 +154,7 @@ impl Neighbours {
                                     }
                                 }
                                 let start = out.index.len();
-                                let (s, t) = cand.scan(&x[i], skip(i), h2, pd, kernel, out);
+                                let (s, t) = cand.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
                                 sum[i - c * CHUNK] += s;
                                 trace[i - c * CHUNK] += t;
                                 if phase[i] != Phase::Fluid {
@@ -192,6 +196,7 @@ impl Neighbours {
             + self.boundary.heap_bytes()
             + self.grid.heap_bytes()
             + (self.kernel_sum.capacity() + self.gradient_trace.capacity()) * 8
+            + self.volume_gradient.capacity() * 24
     }
 }
 

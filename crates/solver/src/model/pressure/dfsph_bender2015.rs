@@ -90,35 +90,45 @@ pub struct View<'a> {
 }
 
 impl View<'_> {
+    /// x_i - x_j, the minimum image where the domain is periodic (`P`, decided once per
+    /// pass so that the pair loops carry no test).
     #[inline(always)]
-    fn grad(&self, i: usize, xj: &Vec3, gf: f64) -> Vec3 {
-        self.domain.delta(&self.x[i], xj) * gf
+    fn dx<const P: bool>(&self, xi: &Vec3, xj: &Vec3) -> Vec3 {
+        if P {
+            self.domain.delta(xi, xj)
+        } else {
+            xi - xj
+        }
     }
 
     /// Predicted relative density change rate sum_j V_j (v_i - v_j) . grad W_ij (+ boundary,
-    /// at rest) [1/s].
+    /// at rest) [1/s], with grad W_ij = x_ij (dW/dr)/r.
     #[inline(always)]
-    fn divergence(&self, i: usize, v: &[Vec3]) -> f64 {
+    fn divergence<const P: bool>(&self, i: usize, v: &[Vec3]) -> f64 {
+        let (x, vol) = (self.x, self.rest_volume);
+        let (xi, vi) = (x[i], v[i]);
         let (js, gs) = self.nb.fluid.of(i);
-        let vi = v[i];
         let mut d = 0.0;
         for (&j, &gf) in js.iter().zip(gs) {
             let j = j as usize;
-            d += self.rest_volume[j] * (vi - v[j]).dot(&self.grad(i, &self.x[j], gf));
+            d += (vol[j] * gf) * (vi - v[j]).dot(&self.dx::<P>(&xi, &x[j]));
         }
         let (ks, gs) = self.nb.boundary.of(i);
+        let mut g = Vec3::zeros();
         for (&k, &gf) in ks.iter().zip(gs) {
             let k = k as usize;
-            d += self.bvol[k] * vi.dot(&self.grad(i, &self.bx[k], gf));
+            g += self.dx::<P>(&xi, &self.bx[k]) * (self.bvol[k] * gf);
         }
-        d
+        d + vi.dot(&g)
     }
 
     /// Velocity change -dt [sum_j V_j (dk_i + dk_j) g_ij grad W_ij + sum_k V_k 2 dk_i g_i
     /// grad W_ik], with g_ij = (gamma_i + gamma_j) / 2 and g_i = gamma_i the gradient
     /// renormalisation (1 without it).
     #[inline(always)]
-    fn pressure_kick(&self, i: usize, dk: &[f64], dt: f64) -> Vec3 {
+    fn pressure_kick<const P: bool>(&self, i: usize, dk: &[f64], dt: f64) -> Vec3 {
+        let (x, vol) = (self.x, self.rest_volume);
+        let xi = x[i];
         let (js, gs) = self.nb.fluid.of(i);
         let ki = dk[i];
         let mut a = Vec3::zeros();
@@ -129,7 +139,7 @@ impl View<'_> {
                 // never gives a particle that is not fluid an increment).
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    a += self.grad(i, &self.x[j], gf) * (self.rest_volume[j] * (ki + dk[j]));
+                    a += self.dx::<P>(&xi, &x[j]) * (gf * vol[j] * (ki + dk[j]));
                 }
             }
             Some(g) => {
@@ -141,7 +151,7 @@ impl View<'_> {
                     } else {
                         (0.0, gi)
                     };
-                    a += self.grad(i, &self.x[j], gf) * (self.rest_volume[j] * (ki + kj) * gij);
+                    a += self.dx::<P>(&xi, &x[j]) * (gf * vol[j] * (ki + kj) * gij);
                 }
             }
         }
@@ -151,7 +161,7 @@ impl View<'_> {
             let mut b = Vec3::zeros();
             for (&k, &gf) in ks.iter().zip(gs) {
                 let k = k as usize;
-                b += self.grad(i, &self.bx[k], gf) * self.bvol[k];
+                b += self.dx::<P>(&xi, &self.bx[k]) * (gf * self.bvol[k]);
             }
             a += b * (2.0 * ki * gi);
         }
@@ -175,22 +185,33 @@ pub fn compute_density(view: &View, rest_density: &[f64], density: &mut [f64]) {
 /// DFSPH factor alpha_i [m^2]: the inverse of the diagonal of the pressure system,
 /// 1 / ((G_f + 2 G_b) . (G_f + G_b) + sum_j |V_j grad W_ij|^2) with G_f = sum_j V_j grad W_ij
 /// over moving neighbours and G_b over walls and rigid neighbours (Eq. 8 of Bender & Koschier
-/// 2017 in volume form, with the mirrored wall pressure). Zero for isolated particles.
-pub fn compute_factor(view: &View, alpha: &mut [f64]) {
+/// 2017 in volume form, with the mirrored wall pressure). Zero for isolated particles. Also
+/// writes G_f + G_b, the volume gradient, to `gradient` (zero for particles not fluid).
+pub fn compute_factor(view: &View, alpha: &mut [f64], gradient: &mut [Vec3]) {
+    if view.domain.any_periodic() {
+        factor::<true>(view, alpha, gradient)
+    } else {
+        factor::<false>(view, alpha, gradient)
+    }
+}
+
+fn factor<const P: bool>(view: &View, alpha: &mut [f64], gradient: &mut [Vec3]) {
     let h = view.kernel.support_radius();
     let eps = 1e-9 / (h * h);
-    par::for_each(alpha, |i, a| {
+    par::for_each2(alpha, gradient, |i, a, g| {
         *a = 0.0;
+        *g = Vec3::zeros();
         if view.phase[i] != Phase::Fluid {
             return;
         }
         let mut g_f = Vec3::zeros();
         let mut g_b = Vec3::zeros();
         let mut s = 0.0;
+        let xi = view.x[i];
         let (js, gs) = view.nb.fluid.of(i);
         for (&j, &gf) in js.iter().zip(gs) {
             let j = j as usize;
-            let gj = view.grad(i, &view.x[j], gf) * view.rest_volume[j];
+            let gj = view.dx::<P>(&xi, &view.x[j]) * (gf * view.rest_volume[j]);
             if view.phase[j] == Phase::Fluid {
                 g_f += gj;
                 s += gj.norm_squared();
@@ -201,8 +222,9 @@ pub fn compute_factor(view: &View, alpha: &mut [f64]) {
         let (ks, gs) = view.nb.boundary.of(i);
         for (&k, &gf) in ks.iter().zip(gs) {
             let k = k as usize;
-            g_b += view.grad(i, &view.bx[k], gf) * view.bvol[k];
+            g_b += view.dx::<P>(&xi, &view.bx[k]) * (gf * view.bvol[k]);
         }
+        *g = g_f + g_b;
         let denom = (g_f + 2.0 * g_b).dot(&(g_f + g_b)) + s;
         if denom > eps {
             *a = 1.0 / denom;
@@ -260,6 +282,12 @@ pub fn divergence_solve(
     kappa_v: &mut [f64],
     scratch: &mut Scratch,
 ) -> SolveInfo {
+    // Monomorphised over periodicity, so that the pair loops carry no test.
+    let solve = if view.domain.any_periodic() {
+        solve::<true>
+    } else {
+        solve::<false>
+    };
     solve(
         view,
         Kind::Divergence,
@@ -291,6 +319,12 @@ pub fn density_solve(
     kappa: &mut [f64],
     scratch: &mut Scratch,
 ) -> SolveInfo {
+    // Monomorphised over periodicity, so that the pair loops carry no test.
+    let solve = if view.domain.any_periodic() {
+        solve::<true>
+    } else {
+        solve::<false>
+    };
     solve(
         view,
         Kind::Density,
@@ -308,7 +342,7 @@ pub fn density_solve(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn solve(
+fn solve<const P: bool>(
     view: &View,
     kind: Kind,
     tol: f64,
@@ -339,25 +373,33 @@ fn solve(
             return None;
         }
         match kind {
-            Kind::Density => Some(density[i] / rest_density[i] + dt * view.divergence(i, v) - 1.0),
+            Kind::Density => {
+                Some(density[i] / rest_density[i] + dt * view.divergence::<P>(i, v) - 1.0)
+            }
             Kind::Divergence => {
                 if view.nb.fluid.count(i) + view.nb.boundary.count(i) < MIN_DIVERGENCE_NEIGHBOURS {
                     None
                 } else {
-                    Some(dt * view.divergence(i, v))
+                    Some(dt * view.divergence::<P>(i, v))
                 }
             }
         }
     };
     let inv_dt2 = 1.0 / (dt * dt);
     // Warm start (Sect. 4.3 of the 2017 paper): half of last step's stiffness where the
-    // particle is compressed or within WARM_START_DEFICIT of rest (see the constant).
+    // particle is compressed or within WARM_START_DEFICIT of rest (see the constant). The
+    // error decides only where there is a positive stiffness to keep.
     {
         let vv = &*v;
         par::for_each(dk, |i, d| {
-            *d = match error(i, vv) {
-                Some(e) if e > -WARM_START_DEFICIT => 0.5 * warm * kappa[i].max(0.0),
-                _ => 0.0,
+            let keep = 0.5 * warm * kappa[i].max(0.0);
+            *d = if keep == 0.0 {
+                0.0
+            } else {
+                match error(i, vv) {
+                    Some(e) if e > -WARM_START_DEFICIT => keep,
+                    _ => 0.0,
+                }
             };
         });
     }
@@ -365,7 +407,7 @@ fn solve(
     let apply = |v: &mut [Vec3], kappa: &mut [f64], dk: &[f64]| {
         par::for_each(v, |i, vi| {
             if view.phase[i] == Phase::Fluid {
-                *vi += view.pressure_kick(i, dk, dt);
+                *vi += view.pressure_kick::<P>(i, dk, dt);
             }
         });
         for i in 0..kappa.len() {

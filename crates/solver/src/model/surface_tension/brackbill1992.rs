@@ -48,7 +48,6 @@ pub struct Brackbill1992 {
     pub density: Vec<f64>,
     /// The flat-surface delta integral of the kernel ([`flat_surface_delta`]).
     pub delta_1: f64,
-    raw: Vec<Vec3>,
     /// Whether |g_i| h exceeds the surface threshold.
     above: Vec<bool>,
     m: Vec<Vec3>,
@@ -107,7 +106,6 @@ impl Brackbill1992 {
             sigma,
             density,
             delta_1: flat_surface_delta(kernel),
-            raw: Vec::new(),
             above: Vec::new(),
             m: Vec::new(),
         }
@@ -139,28 +137,12 @@ impl Stage for Brackbill1992 {
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &*ctx.particles;
         let (d, nb, h) = (ctx.domain, ctx.neighbours, ctx.kernel.support_radius());
-        let (bx, bvol) = (ctx.boundary.x(), &ctx.boundary.volume);
-        self.raw.resize(p.len(), Vec3::zeros());
-        par::for_each(&mut self.raw, |i, m| {
-            *m = Vec3::zeros();
-            if p.phase[i] != Phase::Fluid {
-                return;
-            }
-            let (js, gs) = nb.fluid.of(i);
-            for (&j, &gf) in js.iter().zip(gs) {
-                let j = j as usize;
-                *m += d.delta(&p.x[i], &p.x[j]) * (p.rest_volume[j] * gf);
-            }
-            let (ks, gs) = nb.boundary.of(i);
-            for (&k, &gf) in ks.iter().zip(gs) {
-                let k = k as usize;
-                *m += d.delta(&p.x[i], &bx[k]) * (bvol[k] * gf);
-            }
-        });
-        let (raw, k) = (&self.raw, ctx.kernel);
+        // The raw colour gradient g_i = sum_j V_j grad W_ij (both lists, rest volumes) is
+        // the search's volume gradient.
+        let (raw, k) = (&nb.volume_gradient, ctx.kernel);
         self.above.resize(p.len(), false);
         par::for_each(&mut self.above, |i, a| {
-            *a = raw[i].norm() * h > NORMAL_THRESHOLD
+            *a = p.phase[i] == Phase::Fluid && raw[i].norm() * h > NORMAL_THRESHOLD
         });
         let above = &self.above;
         self.m.resize(p.len(), Vec3::zeros());
@@ -178,10 +160,11 @@ impl Stage for Brackbill1992 {
             }
             let w0 = p.rest_volume[i] * k.w(0.0);
             let (mut acc, mut wsum) = (raw[i] * w0, w0);
-            for &j in js {
+            let (js, ws) = nb.fluid.of_kernel(i);
+            for (&j, &wij) in js.iter().zip(ws) {
                 let j = j as usize;
                 if p.phase[j] == Phase::Fluid {
-                    let w = p.rest_volume[j] * k.w(d.delta(&p.x[i], &p.x[j]).norm());
+                    let w = p.rest_volume[j] * wij;
                     acc += raw[j] * w;
                     wsum += w;
                 }

@@ -159,14 +159,17 @@ impl Stage for Weiler2018 {
         // are the constant 1 and the pair loop stays as small as Weiler's operator (a runtime
         // branch there made the stage 2.8 times slower when inlined, 7 % out of line).
         // $pair: weight of pair (i, j) along d; $side: of a one-sided (wall or frozen) partner.
+        // $periodic: a literal, so that the non-periodic pair loops take x_i - x_j untested.
         macro_rules! solve_with {
-            ($pair:expr, $side:expr) => {{
+            ($pair:expr, $side:expr, $periodic:literal) => {{
+                let delta = |a: &Vec3, b: &Vec3| if $periodic { dom.delta(a, b) } else { a - b };
                 // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
                 let pair_w = $pair;
                 let side = $side;
-                let coeff = |i: usize, j: usize, gf: f64, d: &Vec3| -> f64 {
-                    D * 0.5 * (mu[i] + mu[j]) * vol[i] * vol[j] * gf * pair_w(i, j, d)
-                        / (d.norm_squared() + eps)
+                // The part of c_ij that varies with j, (mu_i + mu_j) V_j gf w / (|x_ij|^2 + eps);
+                // c_ij is this times D V_i / 2, applied once per particle.
+                let coeff_j = |i: usize, j: usize, gf: f64, d: &Vec3| -> f64 {
+                    (mu[i] + mu[j]) * vol[j] * gf * pair_w(i, j, d) / (d.norm_squared() + eps)
                 };
                 // Rigidified particles are frozen material: a no-slip partner at rest, like a
                 // no-slip wall particle (the fluid's viscosity, their rest volume).
@@ -178,7 +181,7 @@ impl Stage for Weiler2018 {
                     for (&j, &gf) in js.iter().zip(gs) {
                         let j = j as usize;
                         if p.phase[j] == Phase::Rigid {
-                            let d = dom.delta(&p.x[i], &p.x[j]);
+                            let d = delta(&p.x[i], &p.x[j]);
                             let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf * side(i, &d)
                                 / (d.norm_squared() + eps);
                             b += d * d.transpose() * c;
@@ -198,7 +201,7 @@ impl Stage for Weiler2018 {
                             if !sticks(k_ as usize) {
                                 continue;
                             }
-                            let d = dom.delta(&p.x[i], &bx[k_ as usize]);
+                            let d = delta(&p.x[i], &bx[k_ as usize]);
                             let r2 = d.norm_squared();
                             let mirror = geometry
                                 .get(k_ as usize)
@@ -245,6 +248,7 @@ impl Stage for Weiler2018 {
                 // per-pair test of `diag`.
                 let product = |i: usize, x: &[Vec3], diag: Option<&mut Matrix3<f64>>| -> Vec3 {
                     let (js, gs) = nb.fluid.of(i);
+                    let (pi, xi, ci) = (p.x[i], x[i], D * 0.5 * vol[i]);
                     let mut kx = Vec3::zeros();
                     match diag {
                         None => {
@@ -253,21 +257,35 @@ impl Stage for Weiler2018 {
                                 if !moving(j) {
                                     continue;
                                 }
-                                let d = dom.delta(&p.x[i], &p.x[j]);
-                                kx += d * (coeff(i, j, gf, &d) * d.dot(&(x[i] - x[j])));
+                                let d = delta(&pi, &p.x[j]);
+                                kx += d * (coeff_j(i, j, gf, &d) * d.dot(&(xi - x[j])));
                             }
+                            kx *= ci;
                         }
                         Some(m) => {
+                            // sum_j c_ij x_ij x_ij^T by its six distinct entries.
+                            let mut b = [0.0; 6];
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
                                 if !moving(j) {
                                     continue;
                                 }
-                                let d = dom.delta(&p.x[i], &p.x[j]);
-                                let c = coeff(i, j, gf, &d);
-                                kx += d * (c * d.dot(&(x[i] - x[j])));
-                                *m -= d * d.transpose() * (c * dt);
+                                let d = delta(&pi, &p.x[j]);
+                                let c = coeff_j(i, j, gf, &d);
+                                kx += d * (c * d.dot(&(xi - x[j])));
+                                let cd = d * c;
+                                b[0] += cd.x * d.x;
+                                b[1] += cd.x * d.y;
+                                b[2] += cd.x * d.z;
+                                b[3] += cd.y * d.y;
+                                b[4] += cd.y * d.z;
+                                b[5] += cd.z * d.z;
                             }
+                            kx *= ci;
+                            let f = ci * dt;
+                            let sym =
+                                Matrix3::new(b[0], b[1], b[2], b[1], b[3], b[4], b[2], b[4], b[5]);
+                            *m -= sym * f;
                             if any_frozen {
                                 *m -= frozen_block(i) * dt;
                             }
@@ -319,13 +337,15 @@ impl Stage for Weiler2018 {
                 )
             }};
         }
-        let info = if corrected {
-            solve_with!(
-                |i: usize, j: usize, d: &Vec3| quartic::pair_weight(&lam[i], &lam[j], d),
-                |i: usize, d: &Vec3| quartic::side_weight(&lam[i], d)
-            )
-        } else {
-            solve_with!(|_: usize, _: usize, _: &Vec3| 1.0, |_: usize, _: &Vec3| 1.0)
+        let pair = |i: usize, j: usize, d: &Vec3| quartic::pair_weight(&lam[i], &lam[j], d);
+        let side = |i: usize, d: &Vec3| quartic::side_weight(&lam[i], d);
+        let one = |_: usize, _: usize, _: &Vec3| 1.0;
+        let side_one = |_: usize, _: &Vec3| 1.0;
+        let info = match (corrected, dom.any_periodic()) {
+            (true, true) => solve_with!(pair, side, true),
+            (true, false) => solve_with!(pair, side, false),
+            (false, true) => solve_with!(one, side_one, true),
+            (false, false) => solve_with!(one, side_one, false),
         };
         self.last = info;
         let x = &self.x;
