@@ -21,16 +21,20 @@ use splat_solver::sampling::{self, HeightField};
 use splat_solver::state::ParticleSet;
 use splat_solver::substrate::{SubstrateHeat, SubstrateSpec};
 
-/// Estimated peak bytes per fluid particle (state, neighbour lists of ~30 pairs, grid,
-/// scratch): `splat bench` measures 990 B at n = 45 over 400 steps, 1,069 B with dt 4e-3.
-pub const BYTES_PER_FLUID: usize = 1100;
+/// Estimated peak bytes per fluid particle with every model on (state, neighbour lists of
+/// ~30 pairs of 20 B, grid, solver scratch): `splat bench --all` measures 1,587 B over 400
+/// steps (its 233k wall particles charged to the fluid), and the coarse build-up peaked at
+/// 398 MB for 223,040 droplet and 157,922 wall particles (93e5145; 1,100 B before the
+/// viscosity, CSF and XSPH buffers and the kept W_ij were counted).
+pub const BYTES_PER_FLUID: usize = 1700;
 /// Estimated peak bytes per wall particle: 140 B while the wall grid is built (`splat bench
 /// --n 22`: 233k wall and 10,648 fluid particles), 55 B during the run.
 pub const BYTES_PER_WALL: usize = 140;
 /// Estimated peak bytes per substrate particle: a wall particle's plus the thermal state
 /// and static half lists of `SubstrateHeat` (13 pairs of 8 B) and the heat stage's scratch
 /// (`splat bench --substrate` measures 206 B over the `--heat` scene; preheated_900K at the
-/// paper level peaks at 505 MB: 215 B per substrate particle beside 1,100 B per fluid one).
+/// paper level peaked at 505 MB: 215 B per substrate particle beside 1,100 B per fluid one,
+/// before the fluid lists kept W_ij).
 pub const BYTES_PER_SUBSTRATE: usize = 220;
 
 /// Issue 8's memory budget [B]: 1 KiB per fluid particle and 256 B per static (wall or
