@@ -75,28 +75,30 @@ impl NeighbourLists {
     /// Neighbours of particle `i`: (indices, gradient factors).
     #[inline(always)]
     pub fn of(&self, i: usize) -> (&[u32], &[f64]) {
+        let (c, r) = self.run(i);
+        (&c.index[r.clone()], &c.grad_factor[r])
+    }
+
+    /// The chunk holding particle `i` and the range of its run in it.
+    #[inline(always)]
+    fn run(&self, i: usize) -> (&ChunkLists, std::ops::Range<usize>) {
         let c = &self.chunks[i / CHUNK];
         let l = i % CHUNK;
-        let (a, b) = (c.offsets[l] as usize, c.offsets[l + 1] as usize);
-        (&c.index[a..b], &c.grad_factor[a..b])
+        (c, c.offsets[l] as usize..c.offsets[l + 1] as usize)
     }
 
     /// Neighbours of particle `i` with their kernel values: (indices, W_ij). Only for lists
     /// that keep them (the fluid lists of [`crate::neighbour::Neighbours`]).
     #[inline(always)]
     pub fn of_kernel(&self, i: usize) -> (&[u32], &[f64]) {
-        let c = &self.chunks[i / CHUNK];
-        let l = i % CHUNK;
-        let (a, b) = (c.offsets[l] as usize, c.offsets[l + 1] as usize);
-        (&c.index[a..b], &c.kernel[a..b])
+        let (c, r) = self.run(i);
+        (&c.index[r.clone()], &c.kernel[r])
     }
 
     /// Number of neighbours of particle `i`.
     #[inline]
     pub fn count(&self, i: usize) -> usize {
-        let c = &self.chunks[i / CHUNK];
-        let l = i % CHUNK;
-        (c.offsets[l + 1] - c.offsets[l]) as usize
+        self.run(i).1.len()
     }
 
     /// Total number of stored pairs.

@@ -138,7 +138,7 @@ impl Stage for Brackbill1992 {
         let p = &*ctx.particles;
         let (d, nb, h) = (ctx.domain, ctx.neighbours, ctx.kernel.support_radius());
         // The raw colour gradient g_i = sum_j V_j grad W_ij (both lists, rest volumes) is
-        // the search's volume gradient.
+        // the volume gradient the DFSPH factor pass summed for these lists.
         let (raw, k) = (&nb.volume_gradient, ctx.kernel);
         self.above.resize(p.len(), false);
         par::for_each(&mut self.above, |i, a| {
