@@ -110,6 +110,25 @@ fn frozen_lattice_conducts_like_the_fluid_one() {
     // A new search over the frozen lattice lists no partners at all.
     let frozen = common::periodic_solver(R, l, out[1].clone());
     assert_eq!(frozen.neighbours().fluid.pairs(), 0);
+    // Its density sums and traces are whole all the same: the static rigid parts recorded
+    // at freezing stand for the partners the search no longer lists.
+    let (a, b) = (fluid.neighbours(), frozen.neighbours());
+    let mut index_of = vec![0; fluid.particles.len()];
+    for (i, &id) in fluid.particles.id.iter().enumerate() {
+        index_of[id as usize] = i;
+    }
+    for (i, &id) in frozen.particles.id.iter().enumerate() {
+        let j = index_of[id as usize];
+        for (got, want) in [
+            (b.kernel_sum[i], a.kernel_sum[j]),
+            (b.gradient_trace[i], a.gradient_trace[j]),
+        ] {
+            assert!(
+                (got / want - 1.0).abs() < 1e-12,
+                "particle {id}: {got} against {want} before it froze"
+            );
+        }
+    }
     let after = run(&frozen, &mut stage, dt, 1);
     let frozen_rate = mode_rate(&after[0], &after[1], dt);
     // dT_i = V_i V_j ... / m_i: V^2 / m either way, V = m / rho for fluid particles.

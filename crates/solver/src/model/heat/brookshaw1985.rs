@@ -273,7 +273,7 @@ impl Stage for Brookshaw1985 {
             });
         }
         // Volumes, once per step: m / rho, and the rest volume for rigid particles (their
-        // SPH density sums only fluid neighbours).
+        // SPH density misses the wall's share: they are not searched against the walls).
         self.volume.resize(n, 0.0);
         {
             let pr = &*p;
@@ -490,7 +490,9 @@ impl Stage for Brookshaw1985 {
         }
         self.substeps = substeps;
         self.frozen = match &self.solidus {
-            Some(solidus) => self.contacts.rigidify(p, nb, solidus),
+            Some(solidus) => self
+                .contacts
+                .rigidify(p, nb, solidus, ctx.kernel, ctx.domain),
             None => 0,
         };
         Ok(StageReport {
