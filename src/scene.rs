@@ -119,6 +119,7 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
         }
         let b = sample_body(case, body, r);
         body_of.extend(std::iter::repeat_n(bi, b.x.len()));
+        fluid.reserve_exact(b.x.len());
         for x in b.x {
             fluid.push_fluid(x, b.v, vol, b.density, b.material);
             *fluid.temperature.last_mut().expect("just pushed") = b.temperature;

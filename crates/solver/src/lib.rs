@@ -5,6 +5,7 @@
 //! [`pipeline::Solver`]. SI units throughout.
 
 pub mod boundary;
+pub mod buffer;
 pub mod domain;
 pub mod kernel;
 pub mod linsolve;

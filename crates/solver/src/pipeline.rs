@@ -240,6 +240,7 @@ impl Solver {
         rest_density: f64,
         material: u16,
     ) {
+        self.particles.reserve_exact(x.len());
         for &xi in x {
             self.particles
                 .push_fluid(xi, v, rest_volume, rest_density, material);
@@ -309,9 +310,11 @@ impl Solver {
             let mut grid = crate::neighbour::CellGrid::default();
             grid.build(&self.spec, &self.particles.x);
             self.perm.clear();
+            crate::buffer::reserve_for(&mut self.perm, self.particles.len());
             self.perm.extend(grid.z_order());
         } else {
             self.perm.clear();
+            crate::buffer::reserve_for(&mut self.perm, self.particles.len());
             self.perm.extend(self.neighbours.grid().z_order());
         }
         self.particles
@@ -356,7 +359,7 @@ impl Solver {
         }
         // The volume gradient lives with the lists it was summed over (CSF reads it).
         let mut gradient = std::mem::take(&mut self.neighbours.volume_gradient);
-        gradient.resize(self.particles.len(), Vec3::zeros());
+        crate::buffer::resize_exact(&mut gradient, self.particles.len(), Vec3::zeros());
         let view = view!(self);
         dfsph::compute_factor(&view, &mut self.scratch.alpha, &mut gradient);
         self.neighbours.volume_gradient = gradient;
@@ -460,7 +463,7 @@ impl Solver {
         }
 
         self.accel.clear();
-        self.accel.resize(n, self.params.gravity);
+        crate::buffer::resize_exact(&mut self.accel, n, self.params.gravity);
         self.run_stages(Slot::Force, dt, &mut info)?;
         let t_pred = Instant::now();
         {

@@ -71,6 +71,30 @@ impl ParticleSet {
         self.x.is_empty()
     }
 
+    /// Reserves room for exactly `extra` more particles in every field (adding a droplet
+    /// without doubling every array).
+    pub fn reserve_exact(&mut self, extra: usize) {
+        self.x.reserve_exact(extra);
+        self.v.reserve_exact(extra);
+        for f in [
+            &mut self.mass,
+            &mut self.rest_volume,
+            &mut self.rest_density,
+            &mut self.density,
+            &mut self.pressure,
+            &mut self.kappa,
+            &mut self.kappa_v,
+            &mut self.enthalpy,
+            &mut self.temperature,
+        ] {
+            f.reserve_exact(extra);
+        }
+        self.material.reserve_exact(extra);
+        self.phase.reserve_exact(extra);
+        self.id.reserve_exact(extra);
+        self.rigid_sums.reserve_exact(extra);
+    }
+
     /// Appends a fluid particle at rest density.
     pub fn push_fluid(
         &mut self,
@@ -145,6 +169,7 @@ pub struct PermuteScratch {
 
 fn permute_vec<T: Copy>(data: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
     tmp.clear();
+    crate::buffer::reserve_for(tmp, perm.len());
     tmp.extend(perm.iter().map(|&p| data[p as usize]));
     std::mem::swap(data, tmp);
 }

@@ -68,7 +68,7 @@ impl CgScratch {
     /// The buffer that [`solve_from_product`] reads as A x of the initial guess (`n` long).
     pub fn product(&mut self, n: usize) -> &mut [Vec3] {
         for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
-            v.resize(n, Vec3::zeros());
+            crate::buffer::resize_exact(v, n, Vec3::zeros());
         }
         &mut self.q
     }

@@ -42,7 +42,7 @@ impl Stage for Xsph {
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &*ctx.particles;
         let c = self.coefficient;
-        self.dv.resize(p.len(), Vec3::zeros());
+        crate::buffer::resize_exact(&mut self.dv, p.len(), Vec3::zeros());
         par::for_each(&mut self.dv, |i, dv| {
             *dv = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {

@@ -164,7 +164,7 @@ impl CellGrid {
         parked: impl Fn(usize) -> bool + Sync,
     ) {
         let n = x.len();
-        self.sorted.resize(n, (0, 0));
+        crate::buffer::resize_exact(&mut self.sorted, n, (0, 0));
         self.sorted.par_iter_mut().enumerate().for_each(|(i, s)| {
             let key = if parked(i) {
                 PARKED
@@ -178,7 +178,7 @@ impl CellGrid {
         self.cell_key.clear();
         self.cell_coord.clear();
         self.cell_start.clear();
-        self.point_cell.resize(n, 0);
+        crate::buffer::resize_exact(&mut self.point_cell, n, 0);
         for (s, &(key, i)) in self.sorted.iter().enumerate() {
             if self.cell_key.last() != Some(&key) {
                 self.cell_key.push(key);
@@ -188,7 +188,7 @@ impl CellGrid {
             self.point_cell[i as usize] = (self.cell_key.len() - 1) as u32;
         }
         self.cell_start.push(n as u32);
-        self.sorted_x.resize(n, Vec3::zeros());
+        crate::buffer::resize_exact(&mut self.sorted_x, n, Vec3::zeros());
         let sorted = &self.sorted;
         self.sorted_x
             .par_iter_mut()

@@ -80,9 +80,9 @@ impl Neighbours {
             lists.chunks.resize_with(chunks, Default::default);
         }
         self.kernel_sum.clear();
-        self.kernel_sum.resize(x.len(), 0.0);
+        crate::buffer::resize_exact(&mut self.kernel_sum, x.len(), 0.0);
         self.gradient_trace.clear();
-        self.gradient_trace.resize(x.len(), 0.0);
+        crate::buffer::resize_exact(&mut self.gradient_trace, x.len(), 0.0);
         self.gamma_ready = false;
         let grid = &self.grid;
         let periodic = domain.any_periodic();

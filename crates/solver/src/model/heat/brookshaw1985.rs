@@ -244,11 +244,11 @@ impl Stage for Brookshaw1985 {
         };
         let n = p.len();
         let nbnd = ctx.boundary.len();
-        self.rate.resize(n, [0.0; 3]);
-        self.lambda.resize(n, 0.0);
-        self.gamma.resize(n, 1.0);
+        crate::buffer::resize_exact(&mut self.rate, n, [0.0; 3]);
+        crate::buffer::resize_exact(&mut self.lambda, n, 0.0);
+        crate::buffer::resize_exact(&mut self.gamma, n, 1.0);
         let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
-        self.index_of.resize(ids, u32::MAX);
+        crate::buffer::resize_exact(&mut self.index_of, ids, u32::MAX);
         for i in 0..n {
             self.index_of[p.id[i] as usize] = i as u32;
         }
@@ -274,7 +274,7 @@ impl Stage for Brookshaw1985 {
         }
         // Volumes, once per step: m / rho, and the rest volume for rigid particles (their
         // SPH density misses the wall's share: they are not searched against the walls).
-        self.volume.resize(n, 0.0);
+        crate::buffer::resize_exact(&mut self.volume, n, 0.0);
         {
             let pr = &*p;
             par::for_each(&mut self.volume, |i, v| {

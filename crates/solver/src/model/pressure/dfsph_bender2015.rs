@@ -244,8 +244,8 @@ pub struct Scratch {
 impl Scratch {
     /// Sizes the buffers for n particles.
     pub fn resize(&mut self, n: usize) {
-        self.alpha.resize(n, 0.0);
-        self.dk.resize(n, 0.0);
+        crate::buffer::resize_exact(&mut self.alpha, n, 0.0);
+        crate::buffer::resize_exact(&mut self.dk, n, 0.0);
     }
 }
 

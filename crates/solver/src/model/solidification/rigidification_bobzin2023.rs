@@ -90,8 +90,8 @@ impl RigidContacts {
     ) -> usize {
         let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
         if self.rigid.len() < ids {
-            self.rigid.resize(ids, Vec::new());
-            self.boundary.resize(ids, Vec::new());
+            crate::buffer::resize_exact(&mut self.rigid, ids, Vec::new());
+            crate::buffer::resize_exact(&mut self.boundary, ids, Vec::new());
         }
         let new: Vec<usize> = (0..p.len())
             .filter(|&i| {

@@ -54,11 +54,10 @@ pub struct Weiler2018 {
     mu: Vec<f64>,
     vol: Vec<f64>,
     inv_diag: Vec<Matrix3<f64>>,
-    /// Per particle, this step: the rigid partners' block sum_j c_ij x_ij x_ij^T (only
-    /// while some particle is rigid) and the no-slip walls' (only with such walls); built
-    /// once per step instead of once per CG iteration.
-    frozen_blocks: Vec<Matrix3<f64>>,
-    wall_blocks: Vec<Matrix3<f64>>,
+    /// Per particle, this step: the one-sided block sum_j c_ij x_ij x_ij^T over its rigid
+    /// partners (while some particle is rigid) plus over its no-slip wall partners (with
+    /// such walls), in one array; built once per step instead of once per CG iteration.
+    side_blocks: Vec<Matrix3<f64>>,
     rhs: Vec<Vec3>,
     x: Vec<Vec3>,
     scratch: CgScratch,
@@ -79,8 +78,7 @@ impl Weiler2018 {
             mu: Vec::new(),
             vol: Vec::new(),
             inv_diag: Vec::new(),
-            frozen_blocks: Vec::new(),
-            wall_blocks: Vec::new(),
+            side_blocks: Vec::new(),
             rhs: Vec::new(),
             x: Vec::new(),
             scratch: CgScratch::default(),
@@ -104,7 +102,7 @@ impl Stage for Weiler2018 {
         let (k, dom, dt) = (ctx.kernel, ctx.domain, ctx.dt);
         let eps = 0.01 * k.support_radius().powi(2);
         let visc = &self.viscosity;
-        self.mu.resize(n, 0.0);
+        crate::buffer::resize_exact(&mut self.mu, n, 0.0);
         par::for_each(&mut self.mu, |i, m| {
             *m = if p.phase[i] == Phase::Fluid {
                 visc.get(p.material[i] as usize).copied().unwrap_or(0.0)
@@ -114,7 +112,7 @@ impl Stage for Weiler2018 {
         });
         let mu = &self.mu;
         // Volumes m / rho once per step, not per pair and CG iteration.
-        self.vol.resize(n, 0.0);
+        crate::buffer::resize_exact(&mut self.vol, n, 0.0);
         par::for_each(&mut self.vol, |i, v| *v = p.mass[i] / p.density[i]);
         let vol = &self.vol;
         let nb = ctx.neighbours;
@@ -126,7 +124,7 @@ impl Stage for Weiler2018 {
         let sticks = |k: usize| no_slip.get(wall_id[k] as usize).copied().unwrap_or(false);
         let corrected = self.quartic_correction;
         if corrected {
-            self.lambda.resize(n, [0.0; 15]);
+            crate::buffer::resize_exact(&mut self.lambda, n, [0.0; 15]);
             par::for_each(&mut self.lambda, |i, l| {
                 if !moving(i) {
                     *l = [0.0; 15];
@@ -213,36 +211,24 @@ impl Stage for Weiler2018 {
                     }
                     b
                 };
-                // The one-sided blocks are constant within the step: built once for the
-                // moving particles, read by every CG iteration.
-                let (frozen_blocks, wall_blocks) = (&mut self.frozen_blocks, &mut self.wall_blocks);
-                for (blocks, used, calc) in [
-                    (
-                        &mut *frozen_blocks,
-                        any_frozen,
-                        &frozen_calc as &(dyn Fn(usize) -> Matrix3<f64> + Sync),
-                    ),
-                    (&mut *wall_blocks, walls, &wall_calc),
-                ] {
-                    blocks.clear();
-                    if used {
-                        blocks.resize(n, Matrix3::zeros());
-                        par::for_each(blocks, |i, b| {
-                            if moving(i) {
-                                *b = calc(i);
+                // The one-sided blocks (rigid and wall partners together) are constant within
+                // the step: built once for the moving particles, read by every CG iteration.
+                let sided = any_frozen || walls;
+                let side_blocks = &mut self.side_blocks;
+                side_blocks.clear();
+                if sided {
+                    crate::buffer::resize_exact(side_blocks, n, Matrix3::zeros());
+                    par::for_each(side_blocks, |i, b| {
+                        if moving(i) {
+                            *b = wall_calc(i);
+                            if any_frozen {
+                                *b += frozen_calc(i);
                             }
-                        });
-                    }
+                        }
+                    });
                 }
-                let (frozen_blocks, wall_blocks) = (&*frozen_blocks, &*wall_blocks);
-                let frozen_block = |i: usize| frozen_blocks[i];
-                let wall_block = |i: usize| {
-                    if walls {
-                        wall_blocks[i]
-                    } else {
-                        Matrix3::zeros()
-                    }
-                };
+                let side_blocks = &*side_blocks;
+                let side_block = |i: usize| side_blocks[i];
                 // (K x)_i = sum_j K_ij (x_i - x_j) and, with `diag`, the block (M - dt K)_ii
                 // in the same pair loop. Two loops, so that the CG's products carry no
                 // per-pair test of `diag`.
@@ -286,17 +272,13 @@ impl Stage for Weiler2018 {
                             let sym =
                                 Matrix3::new(b[0], b[1], b[2], b[1], b[3], b[4], b[2], b[4], b[5]);
                             *m -= sym * f;
-                            if any_frozen {
-                                *m -= frozen_block(i) * dt;
+                            if sided {
+                                *m -= side_block(i) * dt;
                             }
-                            *m -= wall_block(i) * dt;
                         }
                     }
-                    if any_frozen {
-                        kx += frozen_block(i) * x[i];
-                    }
-                    if walls {
-                        kx += wall_block(i) * x[i];
+                    if sided {
+                        kx += side_block(i) * x[i];
                     }
                     kx
                 };
@@ -312,8 +294,9 @@ impl Stage for Weiler2018 {
                 // The initial guess is the predicted velocity: its product comes with the
                 // preconditioner's blocks, in one pass.
                 self.x.clear();
+                crate::buffer::reserve_for(&mut self.x, n);
                 self.x.extend_from_slice(&p.v);
-                self.inv_diag.resize(n, Matrix3::identity());
+                crate::buffer::resize_exact(&mut self.inv_diag, n, Matrix3::identity());
                 let x0 = &self.x;
                 par::for_each2(&mut self.inv_diag, self.scratch.product(n), |i, inv, yi| {
                     let mut m = Matrix3::identity() * p.mass[i];
@@ -325,7 +308,7 @@ impl Stage for Weiler2018 {
                         .try_inverse()
                         .unwrap_or_else(|| Matrix3::identity() / p.mass[i]);
                 });
-                self.rhs.resize(n, Vec3::zeros());
+                crate::buffer::resize_exact(&mut self.rhs, n, Vec3::zeros());
                 par::for_each(&mut self.rhs, |i, b| *b = p.v[i] * p.mass[i]);
                 linsolve::solve_from_product(
                     apply,
