@@ -690,3 +690,39 @@ fn straddling_pairs_are_found_exactly() {
         "{missed} of {total} pairs missed (by periodic-axes mask 0..8: {by_mask:?}); first (case, h, domain, x_i, x_j): {first:?}"
     );
 }
+
+proptest! {
+    #![proptest_config(config(64))]
+
+    /// A row built from the last one (`neighbour_row_after`, what the search does between
+    /// consecutive runs) equals the row looked up afresh, for every occupied cell and a
+    /// previous cell up to two cells away (or further: then it looks all up), open or
+    /// periodic.
+    #[test]
+    fn reused_rows_match_fresh_lookups(
+        seed in any::<u64>(),
+        h in support_radius(),
+        mask in 0u8..8,
+        fl in layout(),
+        n in 1usize..400,
+    ) {
+        let mut rng = Rng(SplitMix64(seed));
+        let periodic = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
+        let domain = domain(&mut rng, h, periodic);
+        let x = points(&mut rng, fl, n, &domain, h);
+        let spec = GridSpec::new(&domain, h).unwrap();
+        let mut grid = CellGrid::default();
+        grid.build(&spec, &x);
+        for c in 0..grid.cells() as u32 {
+            let coord = grid.cell_coord(c);
+            let off = [0, 1, 2].map(|_| rng.below(7) as i64 - 3);
+            let prev_coord = [coord[0] + off[0], coord[1] + off[1], coord[2] + off[2]];
+            let prev = grid.neighbour_row(&spec, prev_coord);
+            prop_assert_eq!(
+                grid.neighbour_row_after(&spec, coord, prev_coord, &prev),
+                grid.neighbour_row(&spec, coord),
+                "cell {:?} after {:?}", coord, prev_coord
+            );
+        }
+    }
+}

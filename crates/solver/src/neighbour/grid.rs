@@ -352,6 +352,53 @@ impl CellGrid {
         row
     }
 
+    /// As [`CellGrid::neighbour_row`], taking the cells the row `prev` around `prev_coord`
+    /// already holds (those within one cell of both) instead of looking them up again: in
+    /// Z-order a run's cell mostly neighbours the last one (a step along x: 18 of 27 known).
+    #[inline]
+    pub fn neighbour_row_after(
+        &self,
+        spec: &GridSpec,
+        coord: [i64; 3],
+        prev_coord: [i64; 3],
+        prev: &[u32; 27],
+    ) -> [u32; 27] {
+        let d = [
+            coord[0] - prev_coord[0],
+            coord[1] - prev_coord[1],
+            coord[2] - prev_coord[2],
+        ];
+        let near_clamp = |c: &[i64; 3]| {
+            c.iter()
+                .any(|&v| v + OFFSET <= 1 || v + OFFSET >= MAX_COORD - 1)
+        };
+        if d.iter().any(|&v| v.abs() > 2)
+            || self.cell_key.is_empty()
+            || near_clamp(&coord)
+            || near_clamp(&prev_coord)
+        {
+            return self.neighbour_row(spec, coord);
+        }
+        let mut row = [u32::MAX; 27];
+        let mut n = 0;
+        for dz in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dx in -1..=1i64 {
+                    // The same cell's offset from the previous centre.
+                    let (px, py, pz) = (dx + d[0], dy + d[1], dz + d[2]);
+                    row[n] = if px.abs() <= 1 && py.abs() <= 1 && pz.abs() <= 1 {
+                        prev[((pz + 1) * 9 + (py + 1) * 3 + (px + 1)) as usize]
+                    } else {
+                        self.find(spec.key([coord[0] + dx, coord[1] + dy, coord[2] + dz]))
+                            .unwrap_or(u32::MAX)
+                    };
+                    n += 1;
+                }
+            }
+        }
+        row
+    }
+
     /// Occupied cells of `self` around each occupied cell of `of` (u32::MAX where none),
     /// written into `out` (one row per cell of `of`).
     pub fn neighbour_cells_of(&self, spec: &GridSpec, of: &CellGrid, out: &mut Vec<[u32; 27]>) {

@@ -144,6 +144,8 @@ impl Neighbours {
                     };
                     CANDIDATES.with_borrow_mut(|cand| {
                         let mut cell = u32::MAX;
+                        // The last row looked up, and the cell coordinates it is around.
+                        let mut last_row: Option<([i64; 3], [u32; 27])> = None;
                         for i in c * CHUNK..end {
                             if listed(i) {
                                 // Grow by an eighth rather than doubling when the lists
@@ -156,7 +158,13 @@ impl Neighbours {
                                     cell = grid.cell_of(i);
                                     let coord = grid.cell_coord(cell);
                                     if other.may_neighbour(coord) {
-                                        let row = other.neighbour_row(spec, coord);
+                                        let row = match &last_row {
+                                            Some((pc, prow)) => {
+                                                other.neighbour_row_after(spec, coord, *pc, prow)
+                                            }
+                                            None => other.neighbour_row(spec, coord),
+                                        };
+                                        last_row = Some((coord, row));
                                         let (lo, hi, fluid) = run_box(i, end, cell);
                                         let bbox = (!periodic).then_some((lo, hi));
                                         // A run of rigid particles needs only the fluid.
