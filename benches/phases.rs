@@ -91,7 +91,6 @@ fn phases(c: &mut Criterion) {
                 &p.rest_volume,
                 &s.boundary.volume,
                 s.boundary.grid(),
-                &p.rigid_sums,
             )
         })
     });

@@ -292,8 +292,7 @@ impl Solver {
     /// Bytes held by the solver's buffers (particles, walls, lists, scratch).
     pub fn heap_bytes(&self) -> usize {
         let n = self.particles.x.capacity();
-        // x, v; nine reals; rigid_sums; material, phase, id.
-        n * (2 * 24 + 9 * 8 + 16 + 2 + 1 + 4)
+        n * (3 * 24 + 7 * 8 + 2 + 1 + 4)
             + self.boundary.heap_bytes()
             + self.neighbours.heap_bytes()
             + (self.scratch.alpha.capacity() * 2 + self.accel.capacity() * 3) * 8
@@ -335,7 +334,6 @@ impl Solver {
             &p.rest_volume,
             &self.boundary.volume,
             self.boundary.grid(),
-            &p.rigid_sums,
         );
         let t1 = Instant::now();
         let p = &self.particles;

@@ -54,10 +54,6 @@ pub struct ParticleSet {
     pub enthalpy: Vec<f64>,
     /// Temperature [K], T(enthalpy) after every heat step (300 K when no heat model runs).
     pub temperature: Vec<f64>,
-    /// Per rigid particle, over its rigid partners (fixed once both froze): sum_j V0_j W_ij
-    /// [-] and sum_j V0_j |x_ij|^2 (dW/dr)/r [-], which the neighbour search adds to what
-    /// it sums over the fluid (it searches rigid particles against the fluid alone).
-    pub rigid_sums: Vec<[f64; 2]>,
 }
 
 impl ParticleSet {
@@ -92,7 +88,6 @@ impl ParticleSet {
         self.material.reserve_exact(extra);
         self.phase.reserve_exact(extra);
         self.id.reserve_exact(extra);
-        self.rigid_sums.reserve_exact(extra);
     }
 
     /// Appends a fluid particle at rest density.
@@ -119,7 +114,6 @@ impl ParticleSet {
         self.kappa_v.push(0.0);
         self.enthalpy.push(0.0);
         self.temperature.push(DEFAULT_TEMPERATURE);
-        self.rigid_sums.push([0.0; 2]);
     }
 
     /// Reorders every field so that new index k holds old particle `perm[k]`.
@@ -140,7 +134,6 @@ impl ParticleSet {
         permute_vec(&mut self.material, perm, &mut scratch.u16);
         permute_vec(&mut self.phase, perm, &mut scratch.phase);
         permute_vec(&mut self.id, perm, &mut scratch.u32);
-        permute_vec(&mut self.rigid_sums, perm, &mut scratch.f2);
     }
 
     /// Total enthalpy sum m h [J] (deterministic reduction).
@@ -164,7 +157,6 @@ pub struct PermuteScratch {
     u16: Vec<u16>,
     u32: Vec<u32>,
     phase: Vec<Phase>,
-    f2: Vec<[f64; 2]>,
 }
 
 fn permute_vec<T: Copy>(data: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {

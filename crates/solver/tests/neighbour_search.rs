@@ -246,7 +246,6 @@ fn search(
         &vec![1.0; x.len()],
         &vec![1.0; bx.len()],
         &bgrid,
-        &[],
     );
     nb
 }
@@ -298,18 +297,6 @@ fn check_against_brute_force(
                 }
             }
             check_kernel_values(nb, domain, kernel, x, i)?;
-            // Without static sums, a rigid particle's kernel sum covers its fluid partners.
-            let ks: f64 = fi
-                .iter()
-                .map(|&j| kernel.w(domain.delta(&x[i], &x[j as usize]).norm()))
-                .sum();
-            prop_assert!(
-                (nb.kernel_sum[i] - ks).abs() <= 1e-12 * ks.abs().max(kernel.w_zero() * 1e-300),
-                "kernel sum of rigid {}: {} vs {}",
-                i,
-                nb.kernel_sum[i],
-                ks
-            );
             continue;
         }
         // The kernel sum (weights 1 here) covers exactly the listed pairs.
@@ -563,9 +550,9 @@ proptest! {
         bgrid.build(&spec, &y);
         let mut reused = Neighbours::default();
         pool(2).install(|| {
-            reused.search(&spec, &domain, &kernel, &y, &vec![Phase::Fluid; other_n], &vec![1.0; other_n], &vec![1.0; other_n], &bgrid, &[]);
+            reused.search(&spec, &domain, &kernel, &y, &vec![Phase::Fluid; other_n], &vec![1.0; other_n], &vec![1.0; other_n], &bgrid);
             bgrid.build(&spec, &bx);
-            reused.search(&spec, &domain, &kernel, &x, &phase, &vec![1.0; x.len()], &vec![1.0; bx.len()], &bgrid, &[]);
+            reused.search(&spec, &domain, &kernel, &x, &phase, &vec![1.0; x.len()], &vec![1.0; bx.len()], &bgrid);
         });
         assert_identical(&one, &reused, n)?;
         check_against_brute_force(&one, &domain, &kernel, &x, &phase, &bx, Exactness::ButEdgePairs)?;

@@ -10,7 +10,6 @@ use super::grid::CellGrid;
 use crate::Vec3;
 use crate::domain::Domain;
 use crate::kernel::Kernel;
-use crate::state::Phase;
 use std::cell::RefCell;
 
 /// Per-thread buffers, reused between runs and steps (no allocation once grown). The
@@ -18,9 +17,6 @@ use std::cell::RefCell;
 #[derive(Default)]
 pub(super) struct Candidates {
     len: usize,
-    /// Slots of the fluid candidates (`fluid_len` valid), where the gather listed them.
-    fluid: Vec<u32>,
-    fluid_len: usize,
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
@@ -43,7 +39,6 @@ impl Candidates {
     /// Drops every candidate.
     pub(super) fn clear(&mut self) {
         self.len = 0;
-        self.fluid_len = 0;
     }
 
     fn reserve(&mut self, n: usize) {
@@ -52,7 +47,6 @@ impl Candidates {
                 v.resize(n, 0.0);
             }
             self.id.resize(n, 0);
-            self.fluid.resize(n, 0);
             self.hit.resize(n, 0);
             self.hit_r2.resize(n, 0.0);
             self.out_j.resize(n, 0);
@@ -63,9 +57,7 @@ impl Candidates {
 
     /// Gathers the points of the cells `row` of `grid` (u32::MAX: none), with weights `wt`,
     /// that lie within squared distance `h2` of the box `lo`..`hi` around the run's particles
-    /// (`None`: keep all, for periodic domains). With `phases` (of the points), the slots of
-    /// the fluid candidates are also listed, for the scans of rigid particles; and with its
-    /// flag set (a run of rigid particles), only the fluid candidates are kept.
+    /// (`None`: keep all, for periodic domains).
     pub(super) fn gather(
         &mut self,
         grid: &CellGrid,
@@ -73,7 +65,6 @@ impl Candidates {
         wt: &[f64],
         run_box: Option<(Vec3, Vec3)>,
         h2: f64,
-        phases: Option<(&[Phase], bool)>,
     ) {
         let total: usize = row
             .iter()
@@ -85,7 +76,7 @@ impl Candidates {
             Some((lo, hi)) => (lo, hi, h2),
             None => (Vec3::zeros(), Vec3::zeros(), f64::INFINITY),
         };
-        let (mut m, mut mf) = (0usize, 0usize);
+        let mut m = 0usize;
         for &nc in row {
             if nc == u32::MAX {
                 continue;
@@ -106,26 +97,16 @@ impl Candidates {
                 self.z[c] = p.z;
                 self.id[c] = j;
                 self.wt[c] = wt[j as usize];
-                let mut keep = d.norm_squared() < cull;
-                if let Some((phase, fluid_only)) = phases {
-                    let fluid = phase[j as usize] == Phase::Fluid;
-                    keep &= fluid || !fluid_only;
-                    // mf <= m: the same bound.
-                    self.fluid[mf.min(total - 1)] = c as u32;
-                    mf += (keep && fluid) as usize;
-                }
-                m += keep as usize;
+                m += (d.norm_squared() < cull) as usize;
             }
         }
         self.len = m;
-        self.fluid_len = mf;
     }
 
     /// Appends the neighbours of `xi` (squared support `h2`, `skip` excluded: u32::MAX for
     /// none) to `out`, with their kernel values if `keep_w`, and returns (sum wt_j W_ij,
     /// sum wt_j r_ij^2 (dW/dr)/r) over them.
-    /// Periodic domains take the minimum image of every candidate. With `fluid_only`, only
-    /// the fluid candidates are scanned.
+    /// Periodic domains take the minimum image of every candidate.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn scan(
@@ -136,42 +117,42 @@ impl Candidates {
         periodic: Option<&Domain>,
         kernel: &Kernel,
         keep_w: bool,
-        fluid_only: bool,
         out: &mut ChunkLists,
     ) -> (f64, f64) {
-        let n = if fluid_only { self.fluid_len } else { self.len };
+        let n = self.len;
         if n == 0 {
             return (0.0, 0.0);
         }
+        // Two store streams only (candidate slot, r^2), so the loop keeps its pointers in
+        // registers; cnt <= k < n keeps the writes in bounds.
         let (hit, hit_r2) = (&mut self.hit[..n], &mut self.hit_r2[..n]);
-        let (x, y, z) = (
-            &self.x[..self.len],
-            &self.y[..self.len],
-            &self.z[..self.len],
-        );
-        let at = |k: usize| (k, x[k], y[k], z[k]);
-        let cnt = match (periodic, fluid_only) {
-            (None, false) => hits((0..n).map(at), hit, hit_r2, h2, |cx, cy, cz| {
-                let (dx, dy, dz) = (xi.x - cx, xi.y - cy, xi.z - cz);
-                dx * dx + dy * dy + dz * dz
-            }),
-            (None, true) => {
-                let slots = self.fluid[..n].iter().map(|&k| at(k as usize));
-                hits(slots, hit, hit_r2, h2, |cx, cy, cz| {
+        let mut cnt = 0usize;
+        let xyz = self.x[..n]
+            .iter()
+            .zip(&self.y[..n])
+            .zip(&self.z[..n])
+            .enumerate();
+        match periodic {
+            None => {
+                for (k, ((&cx, &cy), &cz)) in xyz {
                     let (dx, dy, dz) = (xi.x - cx, xi.y - cy, xi.z - cz);
-                    dx * dx + dy * dy + dz * dz
-                })
+                    let r2 = dx * dx + dy * dy + dz * dz;
+                    let c = cnt.min(n - 1);
+                    hit[c] = k as u32;
+                    hit_r2[c] = r2;
+                    cnt += (r2 < h2) as usize;
+                }
             }
-            (Some(d), false) => hits((0..n).map(at), hit, hit_r2, h2, |cx, cy, cz| {
-                d.delta(xi, &Vec3::new(cx, cy, cz)).norm_squared()
-            }),
-            (Some(d), true) => {
-                let slots = self.fluid[..n].iter().map(|&k| at(k as usize));
-                hits(slots, hit, hit_r2, h2, |cx, cy, cz| {
-                    d.delta(xi, &Vec3::new(cx, cy, cz)).norm_squared()
-                })
+            Some(d) => {
+                for (k, ((&cx, &cy), &cz)) in xyz {
+                    let r2 = d.delta(xi, &Vec3::new(cx, cy, cz)).norm_squared();
+                    let c = cnt.min(n - 1);
+                    hit[c] = k as u32;
+                    hit_r2[c] = r2;
+                    cnt += (r2 < h2) as usize;
+                }
             }
-        };
+        }
         // Kernel values of the hits into fixed buffers, self dropped by not advancing m
         // (its weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
         let (oj, ogf, ow) = (
@@ -202,28 +183,4 @@ impl Candidates {
         }
         (s, t)
     }
-}
-
-/// Writes the slot and r^2 of every candidate (slot, x, y, z) to `hit`, `hit_r2` and
-/// returns how many lie within `h2` (those come first). Two store streams only, so the
-/// loop keeps its pointers in registers; cnt <= the candidates seen < hit.len() keeps the
-/// writes in bounds.
-#[inline(always)]
-fn hits(
-    candidates: impl Iterator<Item = (usize, f64, f64, f64)>,
-    hit: &mut [u32],
-    hit_r2: &mut [f64],
-    h2: f64,
-    r2_of: impl Fn(f64, f64, f64) -> f64,
-) -> usize {
-    let last = hit.len() - 1;
-    let mut cnt = 0usize;
-    for (k, cx, cy, cz) in candidates {
-        let r2 = r2_of(cx, cy, cz);
-        let c = cnt.min(last);
-        hit[c] = k as u32;
-        hit_r2[c] = r2;
-        cnt += (r2 < h2) as usize;
-    }
-    cnt
 }

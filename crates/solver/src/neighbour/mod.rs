@@ -30,8 +30,7 @@ pub struct Neighbours {
     /// Dynamic-boundary pairs.
     pub boundary: NeighbourLists,
     /// Per dynamic particle: sum_j w_j W_ij over both lists (self excluded), with the
-    /// weights passed to [`Neighbours::search`] (the density sum, computed during the search);
-    /// for a rigid particle, over its fluid partners plus its static rigid part.
+    /// weights passed to [`Neighbours::search`] (the density sum, computed during the search).
     pub kernel_sum: Vec<f64>,
     /// Per dynamic particle: sum_j w_j |x_ij|^2 (dW/dr)/r over both lists, i.e. the trace of
     /// sum_j w_j x_ij (x) grad W_ij (-3 for an exact gradient), from the search; after
@@ -55,9 +54,7 @@ impl Neighbours {
     }
 
     /// Rebuilds all lists for positions `x` (phases `phase`, kernel-sum weights `w`) against
-    /// the static `boundary_grid` (weights `bw`). Rigid particles are searched against the
-    /// fluid alone; `rigid_sums[i]` (empty: none) is added to rigid particle i's kernel sum
-    /// and trace for its rigid partners, which do not change.
+    /// the static `boundary_grid` over `bx` (weights `bw`).
     #[allow(clippy::too_many_arguments)]
     pub fn search(
         &mut self,
@@ -69,7 +66,6 @@ impl Neighbours {
         w: &[f64],
         bw: &[f64],
         boundary_grid: &CellGrid,
-        rigid_sums: &[[f64; 2]],
     ) {
         // Escaped particles are out of every model: parked, neither searched nor found.
         self.grid
@@ -86,15 +82,12 @@ impl Neighbours {
         self.gamma_ready = false;
         let grid = &self.grid;
         let periodic = domain.any_periodic();
-        let any_rigid = phase.par_iter().any(|&ph| ph == Phase::Rigid);
         let fill = |lists: &mut NeighbourLists,
                     sums: &mut [f64],
                     traces: &mut [f64],
                     other: &CellGrid,
                     wt: &[f64],
                     skip_self: bool| {
-            // Where rigid particles are listed, the gathers list the fluid candidates too.
-            let split = skip_self && any_rigid;
             // The fluid lists keep W_ij too (XSPH, CSF normals); the boundary lists do not.
             let keep_w = skip_self;
             // Rigid particles list their fluid neighbours (heat, and the pairs' symmetry)
@@ -124,11 +117,9 @@ impl Neighbours {
                     let end = ((c + 1) * CHUNK).min(x.len());
                     // Bounding box of the listed particles that will reuse the gather made
                     // for particle i: those up to the next listed particle of another cell
-                    // (unlisted particles are skipped and do not end the run); and whether
-                    // any of them is fluid.
+                    // (unlisted particles are skipped and do not end the run).
                     let run_box = |i: usize, end: usize, cell: u32| {
                         let (mut lo, mut hi) = (x[i], x[i]);
-                        let mut fluid = phase[i] == Phase::Fluid;
                         for (j, xj) in x.iter().enumerate().take(end).skip(i + 1) {
                             if !listed(j) {
                                 continue;
@@ -138,9 +129,8 @@ impl Neighbours {
                             }
                             lo = lo.inf(xj);
                             hi = hi.sup(xj);
-                            fluid |= phase[j] == Phase::Fluid;
                         }
-                        (lo, hi, fluid)
+                        (lo, hi)
                     };
                     CANDIDATES.with_borrow_mut(|cand| {
                         let mut cell = u32::MAX;
@@ -165,29 +155,19 @@ impl Neighbours {
                                             None => other.neighbour_row(spec, coord),
                                         };
                                         last_row = Some((coord, row));
-                                        let (lo, hi, fluid) = run_box(i, end, cell);
-                                        let bbox = (!periodic).then_some((lo, hi));
-                                        // A run of rigid particles needs only the fluid.
-                                        let phases = split.then_some((phase, !fluid));
-                                        cand.gather(other, &row, wt, bbox, h2, phases);
+                                        let run_box = (!periodic).then(|| run_box(i, end, cell));
+                                        cand.gather(other, &row, wt, run_box, h2);
                                     } else {
                                         cand.clear();
                                     }
                                 }
-                                // Rigid particles scan only the fluid candidates.
-                                let fluid_only = split && phase[i] != Phase::Fluid;
-                                let (s, t) = cand.scan(
-                                    &x[i],
-                                    skip(i),
-                                    h2,
-                                    pd,
-                                    kernel,
-                                    keep_w,
-                                    fluid_only,
-                                    out,
-                                );
+                                let start = out.index.len();
+                                let (s, t) = cand.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
                                 sum[i - c * CHUNK] += s;
                                 trace[i - c * CHUNK] += t;
+                                if phase[i] != Phase::Fluid {
+                                    out.retain_from(start, |j| phase[j as usize] == Phase::Fluid);
+                                }
                             }
                             out.finish_particle();
                         }
@@ -210,17 +190,6 @@ impl Neighbours {
             bw,
             false,
         );
-        if any_rigid && !rigid_sums.is_empty() {
-            let (sums, traces) = (&mut self.kernel_sum, &mut self.gradient_trace);
-            sums.par_iter_mut()
-                .zip(traces.par_iter_mut())
-                .enumerate()
-                .filter(|(i, _)| phase[*i] == Phase::Rigid)
-                .for_each(|(i, (s, t))| {
-                    *s += rigid_sums[i][0];
-                    *t += rigid_sums[i][1];
-                });
-        }
     }
 
     /// The pressure-gradient factor gamma_i, if the renormalisation ran (else None: 1).

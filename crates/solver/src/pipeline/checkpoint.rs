@@ -102,7 +102,6 @@ impl Solver {
             p.kappa_v.len(),
             p.enthalpy.len(),
             p.temperature.len(),
-            p.rigid_sums.len(),
         ];
         if lens.iter().any(|&l| l != n) {
             return Err(bad("particle fields of different lengths".into()));

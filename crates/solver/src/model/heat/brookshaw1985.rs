@@ -490,9 +490,7 @@ impl Stage for Brookshaw1985 {
         }
         self.substeps = substeps;
         self.frozen = match &self.solidus {
-            Some(solidus) => self
-                .contacts
-                .rigidify(p, nb, solidus, ctx.kernel, ctx.domain),
+            Some(solidus) => self.contacts.rigidify(p, nb, solidus),
             None => 0,
         };
         Ok(StageReport {

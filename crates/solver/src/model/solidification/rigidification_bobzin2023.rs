@@ -8,14 +8,8 @@
 //! static from then on, so they are recorded once, when it freezes, from that step's lists
 //! (by stable particle id; the neighbour search lists only a rigid particle's fluid
 //! neighbours). Each pair is recorded on both sides with the same gradient factor, so the
-//! conduction over them stays antisymmetric. The pair's share of the density sum and of the
-//! gradient trace (`ParticleSet::rigid_sums`) is added on both sides too, at the positions
-//! where both now stay, so the search's sums for rigid particles stay whole. Partners are
-//! those of this step's search: a pair that closed within the support during the step's
-//! advection is missed (at most the distance moved in one step, a fraction of a spacing).
+//! conduction over them stays antisymmetric.
 
-use crate::domain::Domain;
-use crate::kernel::Kernel;
 use crate::neighbour::Neighbours;
 use crate::state::{ParticleSet, Phase};
 
@@ -85,8 +79,6 @@ impl RigidContacts {
         p: &mut ParticleSet,
         nb: &Neighbours,
         solidus: &[Option<f64>],
-        kernel: &Kernel,
-        domain: &Domain,
     ) -> usize {
         let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
         if self.rigid.len() < ids {
@@ -103,33 +95,19 @@ impl RigidContacts {
                         .is_some_and(|ts| p.temperature[i] < ts)
             })
             .collect();
-        // The pair's (W, |x_ij|^2 (dW/dr)/r) where both particles now stay.
-        let shares = |p: &ParticleSet, i: usize, j: usize| {
-            let r2 = domain.delta(&p.x[i], &p.x[j]).norm_squared();
-            let (w, gf) = kernel.pair(r2.sqrt());
-            (w, r2 * gf)
-        };
         for &i in &new {
             let id = p.id[i] as usize;
             let (js, gs) = nb.fluid.of(i);
             for (&j, &gf) in js.iter().zip(gs) {
                 let j = j as usize;
                 let jd = p.id[j] as usize;
-                let old = p.phase[j] == Phase::Rigid;
-                if old || p.temperature[j] < solidus_of(p, solidus, j) {
+                if p.phase[j] == Phase::Rigid {
+                    // An old rigid partner lists only fluid neighbours: record both sides.
+                    self.rigid[id].push((jd as u32, gf));
+                    self.rigid[jd].push((id as u32, gf));
+                } else if p.temperature[j] < solidus_of(p, solidus, j) {
                     // Freezing in this step too: its own list records the other side.
                     self.rigid[id].push((jd as u32, gf));
-                    let (w, t) = shares(p, i, j);
-                    let s = &mut p.rigid_sums[i];
-                    s[0] += p.rest_volume[j] * w;
-                    s[1] += p.rest_volume[j] * t;
-                    if old {
-                        // An old rigid partner lists only fluid neighbours: both sides.
-                        self.rigid[jd].push((id as u32, gf));
-                        let s = &mut p.rigid_sums[j];
-                        s[0] += p.rest_volume[i] * w;
-                        s[1] += p.rest_volume[i] * t;
-                    }
                 }
             }
             let (ks, gs) = nb.boundary.of(i);

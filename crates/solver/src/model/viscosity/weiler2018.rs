@@ -54,10 +54,11 @@ pub struct Weiler2018 {
     mu: Vec<f64>,
     vol: Vec<f64>,
     inv_diag: Vec<Matrix3<f64>>,
-    /// Per particle, this step: the one-sided block sum_j c_ij x_ij x_ij^T over its rigid
-    /// partners (while some particle is rigid) plus over its no-slip wall partners (with
-    /// such walls), in one array; built once per step instead of once per CG iteration.
-    side_blocks: Vec<Matrix3<f64>>,
+    /// Per particle, this step: the rigid partners' block sum_j c_ij x_ij x_ij^T (only
+    /// while some particle is rigid) and the no-slip walls' (only with such walls); built
+    /// once per step instead of once per CG iteration.
+    frozen_blocks: Vec<Matrix3<f64>>,
+    wall_blocks: Vec<Matrix3<f64>>,
     rhs: Vec<Vec3>,
     x: Vec<Vec3>,
     scratch: CgScratch,
@@ -78,7 +79,8 @@ impl Weiler2018 {
             mu: Vec::new(),
             vol: Vec::new(),
             inv_diag: Vec::new(),
-            side_blocks: Vec::new(),
+            frozen_blocks: Vec::new(),
+            wall_blocks: Vec::new(),
             rhs: Vec::new(),
             x: Vec::new(),
             scratch: CgScratch::default(),
@@ -211,24 +213,36 @@ impl Stage for Weiler2018 {
                     }
                     b
                 };
-                // The one-sided blocks (rigid and wall partners together) are constant within
-                // the step: built once for the moving particles, read by every CG iteration.
-                let sided = any_frozen || walls;
-                let side_blocks = &mut self.side_blocks;
-                side_blocks.clear();
-                if sided {
-                    crate::buffer::resize_exact(side_blocks, n, Matrix3::zeros());
-                    par::for_each(side_blocks, |i, b| {
-                        if moving(i) {
-                            *b = wall_calc(i);
-                            if any_frozen {
-                                *b += frozen_calc(i);
+                // The one-sided blocks are constant within the step: built once for the
+                // moving particles, read by every CG iteration.
+                let (frozen_blocks, wall_blocks) = (&mut self.frozen_blocks, &mut self.wall_blocks);
+                for (blocks, used, calc) in [
+                    (
+                        &mut *frozen_blocks,
+                        any_frozen,
+                        &frozen_calc as &(dyn Fn(usize) -> Matrix3<f64> + Sync),
+                    ),
+                    (&mut *wall_blocks, walls, &wall_calc),
+                ] {
+                    blocks.clear();
+                    if used {
+                        crate::buffer::resize_exact(blocks, n, Matrix3::zeros());
+                        par::for_each(blocks, |i, b| {
+                            if moving(i) {
+                                *b = calc(i);
                             }
-                        }
-                    });
+                        });
+                    }
                 }
-                let side_blocks = &*side_blocks;
-                let side_block = |i: usize| side_blocks[i];
+                let (frozen_blocks, wall_blocks) = (&*frozen_blocks, &*wall_blocks);
+                let frozen_block = |i: usize| frozen_blocks[i];
+                let wall_block = |i: usize| {
+                    if walls {
+                        wall_blocks[i]
+                    } else {
+                        Matrix3::zeros()
+                    }
+                };
                 // (K x)_i = sum_j K_ij (x_i - x_j) and, with `diag`, the block (M - dt K)_ii
                 // in the same pair loop. Two loops, so that the CG's products carry no
                 // per-pair test of `diag`.
@@ -272,13 +286,17 @@ impl Stage for Weiler2018 {
                             let sym =
                                 Matrix3::new(b[0], b[1], b[2], b[1], b[3], b[4], b[2], b[4], b[5]);
                             *m -= sym * f;
-                            if sided {
-                                *m -= side_block(i) * dt;
+                            if any_frozen {
+                                *m -= frozen_block(i) * dt;
                             }
+                            *m -= wall_block(i) * dt;
                         }
                     }
-                    if sided {
-                        kx += side_block(i) * x[i];
+                    if any_frozen {
+                        kx += frozen_block(i) * x[i];
+                    }
+                    if walls {
+                        kx += wall_block(i) * x[i];
                     }
                     kx
                 };
