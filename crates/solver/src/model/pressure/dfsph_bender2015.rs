@@ -124,32 +124,34 @@ impl View<'_> {
 
     /// Velocity change -dt [sum_j V_j (dk_i + dk_j) g_ij grad W_ij + sum_k V_k 2 dk_i g_i
     /// grad W_ik], with g_ij = (gamma_i + gamma_j) / 2 and g_i = gamma_i the gradient
-    /// renormalisation (1 without it).
+    /// renormalisation (1 without it). A rigid neighbour j mirrors the pressure like a wall,
+    /// dk_j = dk_i, as the factor alpha_i assumes; `R`: whether any particle is rigid (else
+    /// the pair loop reads dk_j without testing phases).
     #[inline(always)]
-    fn pressure_kick<const P: bool>(&self, i: usize, dk: &[f64], dt: f64) -> Vec3 {
+    fn pressure_kick<const P: bool, const R: bool>(&self, i: usize, dk: &[f64], dt: f64) -> Vec3 {
         let (x, vol) = (self.x, self.rest_volume);
         let xi = x[i];
         let (js, gs) = self.nb.fluid.of(i);
         let ki = dk[i];
         let mut a = Vec3::zeros();
         let gamma = self.nb.gamma();
+        let fluid = |j: usize| !R || self.phase[j] == Phase::Fluid;
         match gamma {
             None => {
-                // Rigid neighbours mirror the pressure like walls: their dk is 0 (the solve
-                // never gives a particle that is not fluid an increment).
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    a += self.dx::<P>(&xi, &x[j]) * (gf * vol[j] * (ki + dk[j]));
+                    let kj = if fluid(j) { dk[j] } else { ki };
+                    a += self.dx::<P>(&xi, &x[j]) * (gf * vol[j] * (ki + kj));
                 }
             }
             Some(g) => {
                 let gi = g[i];
                 for (&j, &gf) in js.iter().zip(gs) {
                     let j = j as usize;
-                    let (kj, gij) = if self.phase[j] == Phase::Fluid {
+                    let (kj, gij) = if fluid(j) {
                         (dk[j], 0.5 * (gi + g[j]))
                     } else {
-                        (0.0, gi)
+                        (ki, gi)
                     };
                     a += self.dx::<P>(&xi, &x[j]) * (gf * vol[j] * (ki + kj) * gij);
                 }
@@ -404,10 +406,15 @@ fn solve<const P: bool>(
         });
     }
     kappa.iter_mut().for_each(|k| *k = 0.0);
+    let rigid = view.phase.contains(&Phase::Rigid);
     let apply = |v: &mut [Vec3], kappa: &mut [f64], dk: &[f64]| {
         par::for_each(v, |i, vi| {
             if view.phase[i] == Phase::Fluid {
-                *vi += view.pressure_kick::<P>(i, dk, dt);
+                *vi += if rigid {
+                    view.pressure_kick::<P, true>(i, dk, dt)
+                } else {
+                    view.pressure_kick::<P, false>(i, dk, dt)
+                };
             }
         });
         for i in 0..kappa.len() {
