@@ -84,13 +84,13 @@ fn visit(
     } else {
         let id = p.id[i] as usize;
         if let Some(list) = contacts.rigid.get(id) {
-            for &(jd, gf) in list {
-                f(Partner::Dynamic(index_of[jd as usize] as usize, gf));
+            for c in list {
+                f(Partner::Dynamic(index_of[c.j as usize] as usize, c.gf));
             }
         }
         if let Some(list) = contacts.boundary.get(id) {
-            for &(k, gf) in list {
-                f(Partner::Boundary(k as usize, gf));
+            for c in list {
+                f(Partner::Boundary(c.j as usize, c.gf));
             }
         }
     }

@@ -13,26 +13,56 @@
 use crate::neighbour::Neighbours;
 use crate::state::{ParticleSet, Phase};
 
+/// One static partner: its id (rigid partners) or boundary index, and the pair's gradient
+/// factor (dW/dr)/r [m^-5]. Packed to 12 B (a (u32, f64) tuple pads to 16 B): the build-up
+/// holds millions of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, packed(4))]
+pub struct Contact {
+    /// Partner id (rigid lists) or boundary index (boundary lists).
+    pub j: u32,
+    /// Gradient factor (dW/dr)/r [m^-5].
+    pub gf: f64,
+}
+
 /// Static partners of rigid particles, by particle id.
 #[derive(Clone, Debug, Default)]
 pub struct RigidContacts {
-    /// Rigid partners (id, gf) of each rigid particle.
-    pub rigid: Vec<Vec<(u32, f64)>>,
-    /// Boundary partners (boundary index, gf) of each rigid particle.
-    pub boundary: Vec<Vec<(u32, f64)>>,
+    /// Rigid partners of each rigid particle.
+    pub rigid: Vec<Vec<Contact>>,
+    /// Boundary partners of each rigid particle.
+    pub boundary: Vec<Vec<Contact>>,
+}
+
+/// Appends to a list that grows a few entries at a time (one per partner that freezes
+/// later): by at most GROWTH entries rather than doubling.
+fn push_small(list: &mut Vec<Contact>, c: Contact) {
+    const GROWTH: usize = 8;
+    if list.len() == list.capacity() {
+        list.reserve_exact(GROWTH);
+    }
+    list.push(c);
 }
 
 impl RigidContacts {
     /// Appends the partner lists to `state` (checkpoints): per id, the rigid then the
     /// boundary list as a length and (partner, gf) pairs.
     pub fn save(&self, state: &mut crate::stage::StageState) {
+        // Sized exactly: this copy of the lists lives beside them while a checkpoint is
+        // written (doubling made it the run's peak).
+        let pairs: usize = [&self.rigid, &self.boundary]
+            .iter()
+            .flat_map(|lists| lists.iter().map(Vec::len))
+            .sum();
+        state.u.reserve_exact(1 + 2 * self.rigid.len() + pairs);
+        state.f.reserve_exact(pairs);
         state.u.push(self.rigid.len() as u32);
         for lists in [&self.rigid, &self.boundary] {
             for list in lists {
                 state.u.push(list.len() as u32);
-                for &(j, gf) in list {
-                    state.u.push(j);
-                    state.f.push(gf);
+                for c in list {
+                    state.u.push(c.j);
+                    state.f.push(c.gf);
                 }
             }
         }
@@ -59,7 +89,7 @@ impl RigidContacts {
                     let j = next_u()?;
                     let gf = *f.get(*kf).ok_or("rigid contacts: reals end early")?;
                     *kf += 1;
-                    list.push((j, gf));
+                    list.push(Contact { j, gf });
                 }
                 lists.push(list);
             }
@@ -101,17 +131,20 @@ impl RigidContacts {
             for (&j, &gf) in js.iter().zip(gs) {
                 let j = j as usize;
                 let jd = p.id[j] as usize;
+                let (me, other) = (Contact { j: jd as u32, gf }, Contact { j: id as u32, gf });
                 if p.phase[j] == Phase::Rigid {
                     // An old rigid partner lists only fluid neighbours: record both sides.
-                    self.rigid[id].push((jd as u32, gf));
-                    self.rigid[jd].push((id as u32, gf));
+                    push_small(&mut self.rigid[id], me);
+                    push_small(&mut self.rigid[jd], other);
                 } else if p.temperature[j] < solidus_of(p, solidus, j) {
                     // Freezing in this step too: its own list records the other side.
-                    self.rigid[id].push((jd as u32, gf));
+                    push_small(&mut self.rigid[id], me);
                 }
             }
             let (ks, gs) = nb.boundary.of(i);
-            self.boundary[id].extend(ks.iter().zip(gs).map(|(&k, &gf)| (k, gf)));
+            let list = &mut self.boundary[id];
+            list.reserve_exact(ks.len());
+            list.extend(ks.iter().zip(gs).map(|(&k, &gf)| Contact { j: k, gf }));
         }
         for &i in &new {
             p.phase[i] = Phase::Rigid;
@@ -127,4 +160,29 @@ fn solidus_of(p: &ParticleSet, solidus: &[Option<f64>], j: usize) -> f64 {
         .copied()
         .flatten()
         .unwrap_or(f64::NEG_INFINITY)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_contact_takes_12_bytes_and_lists_round_trip() {
+        assert_eq!(std::mem::size_of::<Contact>(), 12);
+        let c = |j, gf| Contact { j, gf };
+        let contacts = RigidContacts {
+            rigid: vec![vec![c(1, -2.5e20)], vec![], vec![c(0, 1.0), c(7, f64::MIN)]],
+            boundary: vec![vec![], vec![c(3, -0.5)], vec![]],
+        };
+        let mut state = crate::stage::StageState::default();
+        contacts.save(&mut state);
+        assert_eq!((state.u.capacity(), state.f.capacity()), (11, 4));
+        let (mut ku, mut kf) = (0, 0);
+        let back = RigidContacts::load(&state.u, &state.f, &mut ku, &mut kf).unwrap();
+        assert_eq!((ku, kf), (state.u.len(), state.f.len()));
+        assert_eq!(
+            (back.rigid, back.boundary),
+            (contacts.rigid, contacts.boundary)
+        );
+    }
 }
