@@ -34,15 +34,9 @@ pub struct RigidContacts {
     pub boundary: Vec<Vec<Contact>>,
 }
 
-/// Appends to a list that grows a few entries at a time (one per partner that freezes
-/// later): by at most GROWTH entries rather than doubling.
-fn push_small(list: &mut Vec<Contact>, c: Contact) {
-    const GROWTH: usize = 8;
-    if list.len() == list.capacity() {
-        list.reserve_exact(GROWTH);
-    }
-    list.push(c);
-}
+/// A rigid list gains one entry per partner that freezes later: it grows by this many
+/// entries at a time rather than doubling.
+const LIST_GROWTH: usize = 8;
 
 impl RigidContacts {
     /// Appends the partner lists to `state` (checkpoints): per id, the rigid then the
@@ -134,11 +128,11 @@ impl RigidContacts {
                 let (me, other) = (Contact { j: jd as u32, gf }, Contact { j: id as u32, gf });
                 if p.phase[j] == Phase::Rigid {
                     // An old rigid partner lists only fluid neighbours: record both sides.
-                    push_small(&mut self.rigid[id], me);
-                    push_small(&mut self.rigid[jd], other);
+                    crate::buffer::push_growing_by(&mut self.rigid[id], me, LIST_GROWTH);
+                    crate::buffer::push_growing_by(&mut self.rigid[jd], other, LIST_GROWTH);
                 } else if p.temperature[j] < solidus_of(p, solidus, j) {
                     // Freezing in this step too: its own list records the other side.
-                    push_small(&mut self.rigid[id], me);
+                    crate::buffer::push_growing_by(&mut self.rigid[id], me, LIST_GROWTH);
                 }
             }
             let (ks, gs) = nb.boundary.of(i);
