@@ -306,3 +306,94 @@ fn rigid_particles_brake_fluid_sliding_over_them() {
         "a rigid base brakes the layer: {sliding}"
     );
 }
+
+/// The system has rows for the fluid particles only: with rigid and escaped particles
+/// interleaved among them, the fluid velocities solve (M - dt K) v = M v* row by row, K
+/// summed here independently over the neighbour lists (fluid pairs with the mean viscosity,
+/// rigid partners at rest), and the others keep their velocities bitwise.
+#[test]
+fn fluid_rows_solve_the_system_beside_rigid_and_escaped_particles() {
+    let (r, l, mu, dt) = (0.005, 0.12, 3.0, 2e-3);
+    let s = 2.0 * r;
+    let mut seed = 7u64;
+    let mut p = ParticleSet::default();
+    for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
+        let j = Vec3::new(
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+        );
+        let v = Vec3::new(
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+            common::lcg(&mut seed),
+        );
+        p.push_fluid(x + j * (0.2 * s), v, s * s * s, 1000.0, 0);
+    }
+    for i in 0..p.len() {
+        if i % 3 == 1 {
+            p.phase[i] = Phase::Rigid;
+            p.v[i] = Vec3::zeros();
+        } else if i % 7 == 2 {
+            p.phase[i] = Phase::Escaped;
+        }
+    }
+    let solver = common::periodic_solver(r, l, p);
+    let mut visc = Weiler2018::new(
+        vec![mu],
+        CgParams {
+            tolerance: 1e-12,
+            max_iterations: 500,
+        },
+    );
+    let (_, out) = common::apply_stage(&solver, &mut visc, dt);
+    assert!(visc.last.converged, "{:?}", visc.last);
+    let (p0, nb, dom) = (&solver.particles, solver.neighbours(), solver.domain());
+    let eps = 0.01 * solver.kernel().support_radius().powi(2);
+    let vol = |i: usize| p0.mass[i] / p0.density[i];
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    let (mut fluid, mut rigid_pairs) = (0, 0);
+    for i in 0..p0.len() {
+        if p0.phase[i] != Phase::Fluid {
+            assert_eq!(out.v[i], p0.v[i], "particle {i} ({:?}) moved", p0.phase[i]);
+            continue;
+        }
+        fluid += 1;
+        let mut kv = Vec3::zeros();
+        let (js, gs) = nb.fluid.of(i);
+        for (&j, &gf) in js.iter().zip(gs) {
+            let j = j as usize;
+            let d = dom.delta(&p0.x[i], &p0.x[j]);
+            let (vj, vol_j) = match p0.phase[j] {
+                Phase::Fluid => (out.v[j], vol(j)),
+                Phase::Rigid => {
+                    rigid_pairs += 1;
+                    (Vec3::zeros(), p0.rest_volume[j])
+                }
+                Phase::Escaped => continue,
+            };
+            let c = 10.0 * mu * vol(i) * vol_j * gf / (d.norm_squared() + eps);
+            kv += d * (c * d.dot(&(out.v[i] - vj)));
+        }
+        let res = (out.v[i] - p0.v[i]) * p0.mass[i] - kv * dt;
+        worst = worst.max(res.norm());
+        scale = scale.max((p0.v[i] * p0.mass[i]).norm());
+    }
+    assert!(
+        fluid > 500 && rigid_pairs > 1000,
+        "{fluid} fluid, {rigid_pairs} rigid pairs"
+    );
+    // The viscous change itself is of order m |v|: a row mapped to the wrong particle, or a
+    // pair counted twice or not at all, leaves residuals of that order.
+    let change = (0..p0.len())
+        .map(|i| ((out.v[i] - p0.v[i]) * p0.mass[i]).norm())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "worst row residual {worst:.3e}, largest m|v| {scale:.3e}, largest change {change:.3e}"
+    );
+    assert!(
+        change > 0.1 * scale,
+        "viscosity must act: {change} vs {scale}"
+    );
+    assert!(worst < 1e-9 * scale, "{worst} vs {scale}");
+}

@@ -21,6 +21,11 @@
 //! so K_ik acts on (1 + d_k / d_i) v_i: still diagonal, and a shear profile that vanishes at
 //! the surface is continued through the wall instead of dragged by wall particles at rest
 //! (which let the first fluid layer slip at 3 times its speed in the Poiseuille case).
+//!
+//! Only fluid particles move, so the system has one row per fluid particle, numbered in
+//! index order (`rows`); the rows of rigid and escaped particles (x_i = v_i) are left out
+//! instead of carried through every CG vector operation (late in the coarse build-up a
+//! quarter of the particles are fluid).
 
 use crate::Vec3;
 use crate::boundary::WallPoint;
@@ -50,11 +55,16 @@ pub struct Weiler2018 {
     /// Weight each pair so that the operator is exact for quadratic fields on the actual
     /// neighbourhood (`quartic_correction`); off: Weiler's operator as published.
     pub quartic_correction: bool,
+    /// Per system row: its particle (the fluid particles, ascending).
+    rows: Vec<u32>,
+    /// Per particle: its system row (u32::MAX: not fluid).
+    row_of: Vec<u32>,
+    /// Per system row: the quartic correction's weights.
     lambda: Vec<[f64; 15]>,
     mu: Vec<f64>,
     vol: Vec<f64>,
     inv_diag: Vec<Matrix3<f64>>,
-    /// Per particle, this step: the rigid partners' block sum_j c_ij x_ij x_ij^T (only
+    /// Per system row, this step: the rigid partners' block sum_j c_ij x_ij x_ij^T (only
     /// while some particle is rigid) and the no-slip walls' (only with such walls); built
     /// once per step instead of once per CG iteration.
     frozen_blocks: Vec<Matrix3<f64>>,
@@ -75,6 +85,8 @@ impl Weiler2018 {
             no_slip_walls: Vec::new(),
             wall_geometry: Vec::new(),
             quartic_correction: false,
+            rows: Vec::new(),
+            row_of: Vec::new(),
             lambda: Vec::new(),
             mu: Vec::new(),
             vol: Vec::new(),
@@ -103,6 +115,17 @@ impl Stage for Weiler2018 {
         let n = p.len();
         let (k, dom, dt) = (ctx.kernel, ctx.domain, ctx.dt);
         let eps = 0.01 * k.support_radius().powi(2);
+        // One system row per fluid particle, in index order.
+        self.rows.clear();
+        self.rows
+            .extend((0..n as u32).filter(|&i| p.phase[i as usize] == Phase::Fluid));
+        crate::buffer::resize_exact(&mut self.row_of, n, u32::MAX);
+        self.row_of.fill(u32::MAX);
+        for (a, &i) in self.rows.iter().enumerate() {
+            self.row_of[i as usize] = a as u32;
+        }
+        let (rows, row_of) = (&self.rows, &self.row_of);
+        let m = rows.len();
         let visc = &self.viscosity;
         crate::buffer::resize_exact(&mut self.mu, n, 0.0);
         par::for_each(&mut self.mu, |i, m| {
@@ -118,20 +141,17 @@ impl Stage for Weiler2018 {
         par::for_each(&mut self.vol, |i, v| *v = p.mass[i] / p.density[i]);
         let vol = &self.vol;
         let nb = ctx.neighbours;
-        let moving = |j: usize| p.phase[j] == Phase::Fluid;
         let (bx, bvol) = (ctx.boundary.x(), &ctx.boundary.volume);
         let no_slip = &self.no_slip_walls;
         let walls = no_slip.iter().any(|&b| b);
         let wall_id = &ctx.boundary.wall;
         let sticks = |k: usize| no_slip.get(wall_id[k] as usize).copied().unwrap_or(false);
         let corrected = self.quartic_correction;
+        self.lambda.clear();
         if corrected {
-            crate::buffer::resize_exact(&mut self.lambda, n, [0.0; 15]);
-            par::for_each(&mut self.lambda, |i, l| {
-                if !moving(i) {
-                    *l = [0.0; 15];
-                    return;
-                }
+            crate::buffer::resize_exact(&mut self.lambda, m, [0.0; 15]);
+            par::for_each(&mut self.lambda, |a, l| {
+                let i = rows[a] as usize;
                 let g = |d: Vec3, v: f64, gf: f64| {
                     let r2 = d.norm_squared();
                     (d, v * gf / (r2 + eps) * r2 * r2)
@@ -158,31 +178,34 @@ impl Stage for Weiler2018 {
         // The solve, monomorphised over the pair weights: without the correction the weights
         // are the constant 1 and the pair loop stays as small as Weiler's operator (a runtime
         // branch there made the stage 2.8 times slower when inlined, 7 % out of line).
-        // $pair: weight of pair (i, j) along d; $side: of a one-sided (wall or frozen) partner.
-        // $periodic: a literal, so that the non-periodic pair loops take x_i - x_j untested.
+        // $pair: weight of the pair of rows (a, b) along d; $side: of row a's one-sided (wall
+        // or frozen) partner. $periodic: a literal, so that the non-periodic pair loops take
+        // x_i - x_j untested.
         macro_rules! solve_with {
             ($pair:expr, $side:expr, $periodic:literal) => {{
                 let delta = |a: &Vec3, b: &Vec3| if $periodic { dom.delta(a, b) } else { a - b };
                 // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
                 let pair_w = $pair;
                 let side = $side;
-                // The part of c_ij that varies with j, (mu_i + mu_j) V_j gf w / (|x_ij|^2 + eps);
-                // c_ij is this times D V_i / 2, applied once per particle.
-                let coeff_j = |i: usize, j: usize, gf: f64, d: &Vec3| -> f64 {
-                    (mu[i] + mu[j]) * vol[j] * gf * pair_w(i, j, d) / (d.norm_squared() + eps)
+                // The part of c_ij that varies with j, (mu_i + mu_j) V_j gf w / (|x_ij|^2 + eps)
+                // (rows a and b of particles i and j); c_ij is this times D V_i / 2, applied
+                // once per particle.
+                let coeff_j = |i: usize, j: usize, a: usize, b: usize, gf: f64, d: &Vec3| -> f64 {
+                    (mu[i] + mu[j]) * vol[j] * gf * pair_w(a, b, d) / (d.norm_squared() + eps)
                 };
                 // Rigidified particles are frozen material: a no-slip partner at rest, like a
                 // no-slip wall particle (the fluid's viscosity, their rest volume).
                 let any_frozen = p.phase.contains(&Phase::Rigid);
                 // sum_j c_ij x_ij x_ij^T over rigid partners j (only when some particle is rigid).
-                let frozen_calc = |i: usize| -> Matrix3<f64> {
+                let frozen_calc = |a: usize| -> Matrix3<f64> {
+                    let i = rows[a] as usize;
                     let (js, gs) = nb.fluid.of(i);
                     let mut b = Matrix3::zeros();
                     for (&j, &gf) in js.iter().zip(gs) {
                         let j = j as usize;
                         if p.phase[j] == Phase::Rigid {
                             let d = delta(&p.x[i], &p.x[j]);
-                            let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf * side(i, &d)
+                            let c = D * mu[i] * vol[i] * p.rest_volume[j] * gf * side(a, &d)
                                 / (d.norm_squared() + eps);
                             b += d * d.transpose() * c;
                         }
@@ -192,7 +215,8 @@ impl Stage for Weiler2018 {
                 let geometry = &self.wall_geometry;
                 let half_spacing = 0.25 * k.support_radius();
                 // Wall block sum_k c_ik x_ik x_ik^T (walls at rest, no slip).
-                let wall_calc = |i: usize| -> Matrix3<f64> {
+                let wall_calc = |a: usize| -> Matrix3<f64> {
+                    let i = rows[a] as usize;
                     let mut b = Matrix3::zeros();
                     if walls {
                         let vi = vol[i];
@@ -206,15 +230,15 @@ impl Stage for Weiler2018 {
                             let mirror = geometry
                                 .get(k_ as usize)
                                 .map_or(1.0, |g| g.mirror_factor(&d, half_spacing));
-                            let c = D * mu[i] * vi * bvol[k_ as usize] * gf * mirror * side(i, &d)
+                            let c = D * mu[i] * vi * bvol[k_ as usize] * gf * mirror * side(a, &d)
                                 / (r2 + eps);
                             b += d * d.transpose() * c;
                         }
                     }
                     b
                 };
-                // The one-sided blocks are constant within the step: built once for the
-                // moving particles, read by every CG iteration.
+                // The one-sided blocks are constant within the step: built once per row, read
+                // by every CG iteration.
                 let (frozen_blocks, wall_blocks) = (&mut self.frozen_blocks, &mut self.wall_blocks);
                 for (blocks, used, calc) in [
                     (
@@ -226,108 +250,107 @@ impl Stage for Weiler2018 {
                 ] {
                     blocks.clear();
                     if used {
-                        crate::buffer::resize_exact(blocks, n, Matrix3::zeros());
-                        par::for_each(blocks, |i, b| {
-                            if moving(i) {
-                                *b = calc(i);
-                            }
-                        });
+                        crate::buffer::resize_exact(blocks, m, Matrix3::zeros());
+                        par::for_each(blocks, |a, b| *b = calc(a));
                     }
                 }
                 let (frozen_blocks, wall_blocks) = (&*frozen_blocks, &*wall_blocks);
-                let frozen_block = |i: usize| frozen_blocks[i];
-                let wall_block = |i: usize| {
+                let frozen_block = |a: usize| frozen_blocks[a];
+                let wall_block = |a: usize| {
                     if walls {
-                        wall_blocks[i]
+                        wall_blocks[a]
                     } else {
                         Matrix3::zeros()
                     }
                 };
-                // (K x)_i = sum_j K_ij (x_i - x_j) and, with `diag`, the block (M - dt K)_ii
-                // in the same pair loop. Two loops, so that the CG's products carry no
-                // per-pair test of `diag`.
-                let product = |i: usize, x: &[Vec3], diag: Option<&mut Matrix3<f64>>| -> Vec3 {
+                // (K x)_a = sum_j K_ij (x_a - x_b) over row a's fluid partners and, with
+                // `diag`, the block (M - dt K)_aa in the same pair loop. Two loops, so that the
+                // CG's products carry no per-pair test of `diag`.
+                let product = |a: usize, x: &[Vec3], diag: Option<&mut Matrix3<f64>>| -> Vec3 {
+                    let i = rows[a] as usize;
                     let (js, gs) = nb.fluid.of(i);
-                    let (pi, xi, ci) = (p.x[i], x[i], D * 0.5 * vol[i]);
+                    let (pi, xi, ci) = (p.x[i], x[a], D * 0.5 * vol[i]);
                     let mut kx = Vec3::zeros();
                     match diag {
                         None => {
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
-                                if !moving(j) {
+                                let b = row_of[j];
+                                if b == u32::MAX {
                                     continue;
                                 }
+                                let b = b as usize;
                                 let d = delta(&pi, &p.x[j]);
-                                kx += d * (coeff_j(i, j, gf, &d) * d.dot(&(xi - x[j])));
+                                kx += d * (coeff_j(i, j, a, b, gf, &d) * d.dot(&(xi - x[b])));
                             }
                             kx *= ci;
                         }
                         Some(m) => {
                             // sum_j c_ij x_ij x_ij^T by its six distinct entries.
-                            let mut b = [0.0; 6];
+                            let mut s = [0.0; 6];
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
-                                if !moving(j) {
+                                let b = row_of[j];
+                                if b == u32::MAX {
                                     continue;
                                 }
+                                let b = b as usize;
                                 let d = delta(&pi, &p.x[j]);
-                                let c = coeff_j(i, j, gf, &d);
-                                kx += d * (c * d.dot(&(xi - x[j])));
+                                let c = coeff_j(i, j, a, b, gf, &d);
+                                kx += d * (c * d.dot(&(xi - x[b])));
                                 let cd = d * c;
-                                b[0] += cd.x * d.x;
-                                b[1] += cd.x * d.y;
-                                b[2] += cd.x * d.z;
-                                b[3] += cd.y * d.y;
-                                b[4] += cd.y * d.z;
-                                b[5] += cd.z * d.z;
+                                s[0] += cd.x * d.x;
+                                s[1] += cd.x * d.y;
+                                s[2] += cd.x * d.z;
+                                s[3] += cd.y * d.y;
+                                s[4] += cd.y * d.z;
+                                s[5] += cd.z * d.z;
                             }
                             kx *= ci;
                             let f = ci * dt;
                             let sym =
-                                Matrix3::new(b[0], b[1], b[2], b[1], b[3], b[4], b[2], b[4], b[5]);
+                                Matrix3::new(s[0], s[1], s[2], s[1], s[3], s[4], s[2], s[4], s[5]);
                             *m -= sym * f;
                             if any_frozen {
-                                *m -= frozen_block(i) * dt;
+                                *m -= frozen_block(a) * dt;
                             }
-                            *m -= wall_block(i) * dt;
+                            *m -= wall_block(a) * dt;
                         }
                     }
                     if any_frozen {
-                        kx += frozen_block(i) * x[i];
+                        kx += frozen_block(a) * x[a];
                     }
                     if walls {
-                        kx += wall_block(i) * x[i];
+                        kx += wall_block(a) * x[a];
                     }
                     kx
                 };
                 // y = (M - dt K) x.
                 let apply = |x: &[Vec3], y: &mut [Vec3]| {
-                    par::for_each(y, |i, yi| {
-                        *yi = x[i] * p.mass[i];
-                        if moving(i) {
-                            *yi -= product(i, x, None) * dt;
-                        }
+                    par::for_each(y, |a, ya| {
+                        *ya = x[a] * p.mass[rows[a] as usize] - product(a, x, None) * dt;
                     });
                 };
                 // The initial guess is the predicted velocity: its product comes with the
                 // preconditioner's blocks, in one pass.
                 self.x.clear();
-                crate::buffer::reserve_for(&mut self.x, n);
-                self.x.extend_from_slice(&p.v);
-                crate::buffer::resize_exact(&mut self.inv_diag, n, Matrix3::identity());
+                crate::buffer::reserve_for(&mut self.x, m);
+                self.x.extend(rows.iter().map(|&i| p.v[i as usize]));
+                crate::buffer::resize_exact(&mut self.inv_diag, m, Matrix3::identity());
                 let x0 = &self.x;
-                par::for_each2(&mut self.inv_diag, self.scratch.product(n), |i, inv, yi| {
-                    let mut m = Matrix3::identity() * p.mass[i];
-                    *yi = x0[i] * p.mass[i];
-                    if moving(i) {
-                        *yi -= product(i, x0, Some(&mut m)) * dt;
-                    }
-                    *inv = m
+                par::for_each2(&mut self.inv_diag, self.scratch.product(m), |a, inv, ya| {
+                    let mass = p.mass[rows[a] as usize];
+                    let mut block = Matrix3::identity() * mass;
+                    *ya = x0[a] * mass - product(a, x0, Some(&mut block)) * dt;
+                    *inv = block
                         .try_inverse()
-                        .unwrap_or_else(|| Matrix3::identity() / p.mass[i]);
+                        .unwrap_or_else(|| Matrix3::identity() / mass);
                 });
-                crate::buffer::resize_exact(&mut self.rhs, n, Vec3::zeros());
-                par::for_each(&mut self.rhs, |i, b| *b = p.v[i] * p.mass[i]);
+                crate::buffer::resize_exact(&mut self.rhs, m, Vec3::zeros());
+                par::for_each(&mut self.rhs, |a, b| {
+                    let i = rows[a] as usize;
+                    *b = p.v[i] * p.mass[i]
+                });
                 linsolve::solve_from_product(
                     apply,
                     &self.inv_diag,
@@ -338,8 +361,8 @@ impl Stage for Weiler2018 {
                 )
             }};
         }
-        let pair = |i: usize, j: usize, d: &Vec3| quartic::pair_weight(&lam[i], &lam[j], d);
-        let side = |i: usize, d: &Vec3| quartic::side_weight(&lam[i], d);
+        let pair = |a: usize, b: usize, d: &Vec3| quartic::pair_weight(&lam[a], &lam[b], d);
+        let side = |a: usize, d: &Vec3| quartic::side_weight(&lam[a], d);
         let one = |_: usize, _: usize, _: &Vec3| 1.0;
         let side_one = |_: usize, _: &Vec3| 1.0;
         let info = match (corrected, dom.any_periodic()) {
@@ -349,12 +372,10 @@ impl Stage for Weiler2018 {
             (false, false) => solve_with!(one, side_one, false),
         };
         self.last = info;
-        let x = &self.x;
-        let parts = &mut *ctx.particles;
-        let (v, phase) = (&mut parts.v, &parts.phase);
-        par::for_each(v, |i, vi| {
-            if phase[i] == Phase::Fluid {
-                *vi = x[i];
+        let (x, row_of) = (&self.x, &self.row_of);
+        par::for_each(&mut ctx.particles.v, |i, vi| {
+            if let Some(&a) = x.get(row_of[i] as usize) {
+                *vi = a;
             }
         });
         Ok(StageReport {
