@@ -73,10 +73,30 @@ pub trait Stage: Send {
         None
     }
 
-    /// State the stage carries from step to step beyond [`ParticleSet`] (for checkpoints;
-    /// most stages carry none).
+    /// Visits the state the stage carries from step to step beyond [`ParticleSet`] (for
+    /// checkpoints; most stages carry none), value by value: the reals in the order of
+    /// [`StageState::f`], the integers in that of [`StageState::u`], interleaved as it
+    /// likes. Checkpoints stream it ([`StreamedState`]), so a large state (the build-up's
+    /// rigid contacts) is never copied while it is written. It must visit the same values
+    /// each time while the stage is unchanged.
+    fn visit_state(&self, _visit: &mut dyn FnMut(StateValue)) {}
+
+    /// The state [`Stage::visit_state`] visits, as an owned copy (sized exactly).
     fn save_state(&self) -> StageState {
-        StageState::default()
+        let (mut f, mut u) = (0, 0);
+        self.visit_state(&mut |v| match v {
+            StateValue::Real(_) => f += 1,
+            StateValue::Integer(_) => u += 1,
+        });
+        let mut state = StageState {
+            f: Vec::with_capacity(f),
+            u: Vec::with_capacity(u),
+        };
+        self.visit_state(&mut |v| match v {
+            StateValue::Real(x) => state.f.push(x),
+            StateValue::Integer(k) => state.u.push(k),
+        });
+        state
     }
 
     /// Restores what [`Stage::save_state`] gave, on a stage built from the same settings.
@@ -92,4 +112,117 @@ pub struct StageState {
     pub f: Vec<f64>,
     /// Integer values.
     pub u: Vec<u32>,
+}
+
+/// One value of a stage's state (see [`Stage::visit_state`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StateValue {
+    /// Goes to [`StageState::f`].
+    Real(f64),
+    /// Goes to [`StageState::u`].
+    Integer(u32),
+}
+
+/// A stage's state serialised as its [`StageState`] would be, straight from the stage (three
+/// visits: counting, reals, integers), without the owned copy.
+pub struct StreamedState<'a>(pub &'a dyn Stage);
+
+impl serde::Serialize for StreamedState<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let (mut f, mut u) = (0, 0);
+        self.0.visit_state(&mut |v| match v {
+            StateValue::Real(_) => f += 1,
+            StateValue::Integer(_) => u += 1,
+        });
+        let mut st = s.serialize_struct("StageState", 2)?;
+        st.serialize_field("f", &StreamedKind(self.0, f, true))?;
+        st.serialize_field("u", &StreamedKind(self.0, u, false))?;
+        st.end()
+    }
+}
+
+/// The reals (`true`) or the integers of a stage's state, `.1` of them, as a sequence.
+struct StreamedKind<'a>(&'a dyn Stage, usize, bool);
+
+impl serde::Serialize for StreamedKind<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::{Error, SerializeSeq};
+        let mut seq = s.serialize_seq(Some(self.1))?;
+        let (mut count, mut failed) = (0usize, None);
+        self.0.visit_state(&mut |v| {
+            let r = match (v, self.2) {
+                (StateValue::Real(x), true) => seq.serialize_element(&x),
+                (StateValue::Integer(k), false) => seq.serialize_element(&k),
+                _ => return,
+            };
+            count += 1;
+            if let (Err(e), None) = (r, &failed) {
+                failed = Some(e);
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        if count != self.1 {
+            return Err(S::Error::custom(format!(
+                "stage {} visited {count} values of a kind, then {}",
+                self.0.name(),
+                self.1
+            )));
+        }
+        seq.end()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stage whose state interleaves reals and integers.
+    struct Interleaved(Vec<StateValue>);
+
+    impl Stage for Interleaved {
+        fn name(&self) -> &'static str {
+            "interleaved"
+        }
+        fn slot(&self) -> Slot {
+            Slot::PostStep
+        }
+        fn apply(&mut self, _: &mut StageContext) -> Result<StageReport, crate::SolverError> {
+            Ok(StageReport::default())
+        }
+        fn visit_state(&self, visit: &mut dyn FnMut(StateValue)) {
+            self.0.iter().for_each(|&v| visit(v));
+        }
+    }
+
+    #[test]
+    fn streamed_state_serialises_as_the_owned_copy() {
+        use StateValue::{Integer as I, Real as R};
+        let values = vec![
+            I(3),
+            R(-2.5e20),
+            R(0.0),
+            I(u32::MAX),
+            I(0),
+            R(f64::MIN),
+            I(300),
+        ];
+        let stage = Interleaved(values);
+        let owned = stage.save_state();
+        assert_eq!(owned.f, vec![-2.5e20, 0.0, f64::MIN]);
+        assert_eq!(owned.u, vec![3, u32::MAX, 0, 300]);
+        assert_eq!((owned.f.capacity(), owned.u.capacity()), (3, 4));
+        let streamed = postcard::to_allocvec(&StreamedState(&stage)).unwrap();
+        assert_eq!(streamed, postcard::to_allocvec(&owned).unwrap());
+        let back: StageState = postcard::from_bytes(&streamed).unwrap();
+        assert_eq!(back, owned);
+        let empty = Interleaved(Vec::new());
+        let bytes = postcard::to_allocvec(&StreamedState(&empty)).unwrap();
+        assert_eq!(
+            bytes,
+            postcard::to_allocvec(&StageState::default()).unwrap()
+        );
+    }
 }

@@ -5,7 +5,7 @@
 
 use super::Solver;
 use crate::SolverError;
-use crate::stage::StageState;
+use crate::stage::{StageState, StreamedState};
 use crate::state::ParticleSet;
 use serde::{Deserialize, Serialize};
 
@@ -21,7 +21,8 @@ pub struct CheckpointRef<'a> {
     escaped: u64,
     times: Vec<f64>,
     order: Vec<u32>,
-    stages: Vec<(String, StageState)>,
+    /// Streamed from the stages: the rigid contacts are not copied to be written.
+    stages: Vec<(String, StreamedState<'a>)>,
 }
 
 /// An owned solver state, as read back ([`Solver::restore`]); the same fields as
@@ -77,7 +78,7 @@ impl Solver {
             stages: self
                 .stages
                 .iter()
-                .map(|s| (s.name().to_string(), s.save_state()))
+                .map(|s| (s.name().to_string(), StreamedState(&**s)))
                 .collect(),
         }
     }

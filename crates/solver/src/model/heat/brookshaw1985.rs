@@ -40,7 +40,7 @@
 use crate::model::solidification::rigidification_bobzin2023::RigidContacts;
 use crate::neighbour::Neighbours;
 use crate::par;
-use crate::stage::{Slot, Stage, StageContext, StageReport, StageState};
+use crate::stage::{Slot, Stage, StageContext, StageReport, StageState, StateValue};
 use crate::state::{ParticleSet, Phase};
 use crate::substrate::{PAIR_CHUNK, SubstrateHeat};
 use crate::table::Table;
@@ -199,13 +199,9 @@ impl Stage for Brookshaw1985 {
         "brookshaw1985"
     }
 
-    fn save_state(&self) -> StageState {
-        let mut state = StageState {
-            f: vec![self.wall_heat],
-            u: Vec::new(),
-        };
-        self.contacts.save(&mut state);
-        state
+    fn visit_state(&self, visit: &mut dyn FnMut(StateValue)) {
+        visit(StateValue::Real(self.wall_heat));
+        self.contacts.visit(visit);
     }
 
     fn restore_state(&mut self, state: StageState) -> Result<(), crate::SolverError> {

@@ -11,6 +11,7 @@
 //! conduction over them stays antisymmetric.
 
 use crate::neighbour::Neighbours;
+use crate::stage::StateValue;
 use crate::state::{ParticleSet, Phase};
 
 /// One static partner: its id (rigid partners) or boundary index, and the pair's gradient
@@ -39,30 +40,23 @@ pub struct RigidContacts {
 const LIST_GROWTH: usize = 8;
 
 impl RigidContacts {
-    /// Appends the partner lists to `state` (checkpoints): per id, the rigid then the
-    /// boundary list as a length and (partner, gf) pairs.
-    pub fn save(&self, state: &mut crate::stage::StageState) {
-        // Sized exactly: this copy of the lists lives beside them while a checkpoint is
-        // written (doubling made it the run's peak).
-        let pairs: usize = [&self.rigid, &self.boundary]
-            .iter()
-            .flat_map(|lists| lists.iter().map(Vec::len))
-            .sum();
-        state.u.reserve_exact(1 + 2 * self.rigid.len() + pairs);
-        state.f.reserve_exact(pairs);
-        state.u.push(self.rigid.len() as u32);
+    /// Visits the partner lists as checkpoint state (streamed, not copied: a copy beside
+    /// the lists was the coarse build-up's peak): the number of ids, then per id the rigid
+    /// then the boundary list as a length and (partner, gf) pairs.
+    pub fn visit(&self, visit: &mut dyn FnMut(StateValue)) {
+        visit(StateValue::Integer(self.rigid.len() as u32));
         for lists in [&self.rigid, &self.boundary] {
             for list in lists {
-                state.u.push(list.len() as u32);
+                visit(StateValue::Integer(list.len() as u32));
                 for c in list {
-                    state.u.push(c.j);
-                    state.f.push(c.gf);
+                    visit(StateValue::Integer(c.j));
+                    visit(StateValue::Real(c.gf));
                 }
             }
         }
     }
 
-    /// Reads what [`RigidContacts::save`] appended, from `u[*ku..]` and `f[*kf..]`.
+    /// Reads what [`RigidContacts::visit`] visited, as saved, from `u[*ku..]` and `f[*kf..]`.
     pub fn load(u: &[u32], f: &[f64], ku: &mut usize, kf: &mut usize) -> Result<Self, String> {
         let mut next_u = || {
             let v = u
@@ -169,8 +163,11 @@ mod tests {
             boundary: vec![vec![], vec![c(3, -0.5)], vec![]],
         };
         let mut state = crate::stage::StageState::default();
-        contacts.save(&mut state);
-        assert_eq!((state.u.capacity(), state.f.capacity()), (11, 4));
+        contacts.visit(&mut |v| match v {
+            StateValue::Real(x) => state.f.push(x),
+            StateValue::Integer(k) => state.u.push(k),
+        });
+        assert_eq!((state.u.len(), state.f.len()), (11, 4));
         let (mut ku, mut kf) = (0, 0);
         let back = RigidContacts::load(&state.u, &state.f, &mut ku, &mut kf).unwrap();
         assert_eq!((ku, kf), (state.u.len(), state.f.len()));
