@@ -88,6 +88,7 @@ fn phases(c: &mut Criterion) {
                 s.kernel(),
                 &p.x,
                 &p.phase,
+                &p.id,
                 &p.rest_volume,
                 &s.boundary.volume,
                 s.boundary.grid(),

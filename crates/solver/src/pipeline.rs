@@ -318,6 +318,8 @@ impl Solver {
         }
         self.particles
             .permute(&self.perm, &mut self.permute_scratch);
+        self.neighbours
+            .permute_rigid_shares(&self.perm, self.permute_scratch.reals());
     }
 
     /// Neighbour search, densities and DFSPH factors for the current positions.
@@ -331,6 +333,7 @@ impl Solver {
             &self.kernel,
             &p.x,
             &p.phase,
+            &p.id,
             &p.rest_volume,
             &self.boundary.volume,
             self.boundary.grid(),

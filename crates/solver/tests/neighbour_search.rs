@@ -222,6 +222,11 @@ fn phases(rng: &mut Rng, n: usize, rigid_fraction: f64) -> Vec<Phase> {
         .collect()
 }
 
+/// Stable ids 0..n.
+fn ids(n: usize) -> Vec<u32> {
+    (0..n as u32).collect()
+}
+
 fn search(
     domain: &Domain,
     kernel: &Kernel,
@@ -243,6 +248,7 @@ fn search(
         kernel,
         x,
         phase,
+        &ids(x.len()),
         &vec![1.0; x.len()],
         &vec![1.0; bx.len()],
         &bgrid,
@@ -296,6 +302,19 @@ fn check_against_brute_force(
                     prop_assert!(r >= h * (1.0 - 1e-12), "rigid {} misses {} at {}", i, j, r);
                 }
             }
+            // Its kernel sum covers every dynamic neighbour, rigid ones too (their share is
+            // cached between searches, not listed).
+            let ks: f64 = brute_force(domain, h, &x[i], x, Some(i))
+                .iter()
+                .map(|&j| kernel.w(domain.delta(&x[i], &x[j as usize]).norm()))
+                .sum();
+            prop_assert!(
+                (nb.kernel_sum[i] - ks).abs() <= 1e-12 * ks.abs().max(kernel.w_zero() * 1e-300),
+                "kernel sum of rigid {}: {} vs {}",
+                i,
+                nb.kernel_sum[i],
+                ks
+            );
             check_kernel_values(nb, domain, kernel, x, i)?;
             continue;
         }
@@ -426,6 +445,18 @@ fn assert_identical(a: &Neighbours, b: &Neighbours, n: usize) -> Result<(), Test
         let wa: Vec<u64> = a.fluid.of_kernel(i).1.iter().map(|w| w.to_bits()).collect();
         let wb: Vec<u64> = b.fluid.of_kernel(i).1.iter().map(|w| w.to_bits()).collect();
         prop_assert_eq!(wa, wb, "particle {}: kernel values differ", i);
+        for (name, sa, sb) in [
+            ("kernel sum", &a.kernel_sum, &b.kernel_sum),
+            ("gradient trace", &a.gradient_trace, &b.gradient_trace),
+        ] {
+            prop_assert_eq!(
+                sa[i].to_bits(),
+                sb[i].to_bits(),
+                "particle {}: {} differs",
+                i,
+                name
+            );
+        }
     }
     Ok(())
 }
@@ -550,12 +581,85 @@ proptest! {
         bgrid.build(&spec, &y);
         let mut reused = Neighbours::default();
         pool(2).install(|| {
-            reused.search(&spec, &domain, &kernel, &y, &vec![Phase::Fluid; other_n], &vec![1.0; other_n], &vec![1.0; other_n], &bgrid);
+            reused.search(&spec, &domain, &kernel, &y, &vec![Phase::Fluid; other_n], &ids(other_n), &vec![1.0; other_n], &vec![1.0; other_n], &bgrid);
             bgrid.build(&spec, &bx);
-            reused.search(&spec, &domain, &kernel, &x, &phase, &vec![1.0; x.len()], &vec![1.0; bx.len()], &bgrid);
+            reused.forget_rigid_shares();
+            reused.search(&spec, &domain, &kernel, &x, &phase, &ids(x.len()), &vec![1.0; x.len()], &vec![1.0; bx.len()], &bgrid);
         });
         assert_identical(&one, &reused, n)?;
         check_against_brute_force(&one, &domain, &kernel, &x, &phase, &bx, Exactness::ButEdgePairs)?;
+    }
+
+    /// Rigid particles' rigid shares are cached between searches: search, freeze more
+    /// particles, reorder all by a random permutation (the shares with them), append new
+    /// fluid particles, search again. Every list, kernel sum and trace equals bitwise those
+    /// of a fresh search of the new state, which recomputes every share; and the sums
+    /// match the oracle.
+    #[test]
+    fn cached_rigid_shares_equal_a_fresh_search(
+        seed in any::<u64>(),
+        h in support_radius(),
+        mask in 0u8..8,
+        fl in layout(),
+        n in 0usize..1200,
+        m in 0usize..300,
+        added in 0usize..40,
+    ) {
+        let mut rng = Rng(SplitMix64(seed));
+        let periodic = [mask & 1 != 0, mask & 2 != 0, mask & 4 != 0];
+        let domain = domain(&mut rng, h, periodic);
+        let x = points(&mut rng, fl, n, &domain, h);
+        let bx = points(&mut rng, Layout::Uniform, m, &domain, h);
+        let mut phase = phases(&mut rng, n, 0.3);
+        let w: Vec<f64> = (0..n).map(|_| 1.0 + 0.5 * rng.f()).collect();
+        let kernel = Kernel::new(KernelKind::WendlandC2, h);
+        let spec = GridSpec::new(&domain, h).unwrap();
+        let mut bgrid = CellGrid::default();
+        bgrid.build(&spec, &bx);
+        if !domain.any_periodic() {
+            bgrid.build_near_map();
+        }
+        let bw = vec![1.0; m];
+        let mut cached = Neighbours::default();
+        pool(2).install(|| cached.search(&spec, &domain, &kernel, &x, &phase, &ids(n), &w, &bw, &bgrid));
+        for ph in phase.iter_mut() {
+            if *ph == Phase::Fluid && rng.f() < 0.2 {
+                *ph = Phase::Rigid;
+            }
+        }
+        let mut perm: Vec<u32> = (0..n as u32).collect();
+        for k in (1..n).rev() {
+            perm.swap(k, rng.below(k as u64 + 1) as usize);
+        }
+        let take = |v: &[u32]| -> Vec<u32> { perm.iter().map(|&k| v[k as usize]).collect() };
+        let mut x2: Vec<Vec3> = perm.iter().map(|&k| x[k as usize]).collect();
+        let mut phase2: Vec<Phase> = perm.iter().map(|&k| phase[k as usize]).collect();
+        let mut w2: Vec<f64> = perm.iter().map(|&k| w[k as usize]).collect();
+        let mut id2 = take(&ids(n));
+        x2.extend(points(&mut rng, Layout::Uniform, added, &domain, h));
+        phase2.resize(n + added, Phase::Fluid);
+        w2.resize(n + added, 1.25);
+        id2.extend(n as u32..(n + added) as u32);
+        let mut scratch = Vec::new();
+        cached.permute_rigid_shares(&perm, &mut scratch);
+        pool(1).install(|| cached.search(&spec, &domain, &kernel, &x2, &phase2, &id2, &w2, &bw, &bgrid));
+        let mut fresh = Neighbours::default();
+        pool(2).install(|| fresh.search(&spec, &domain, &kernel, &x2, &phase2, &id2, &w2, &bw, &bgrid));
+        assert_identical(&cached, &fresh, n + added)?;
+        // The weighted sums against the oracle (`check_against_brute_force` has weights 1).
+        for i in 0..n + added {
+            let mut want = 0.0;
+            for j in brute_force(&domain, h, &x2[i], &x2, Some(i)) {
+                let j = j as usize;
+                want += w2[j] * kernel.w(domain.delta(&x2[i], &x2[j]).norm());
+            }
+            if phase2[i] == Phase::Fluid {
+                let (ks, _) = fresh.boundary.of(i);
+                want += ks.iter().map(|&k| kernel.w(domain.delta(&x2[i], &bx[k as usize]).norm())).sum::<f64>();
+            }
+            let got = fresh.kernel_sum[i];
+            prop_assert!((got - want).abs() <= 1e-12 * want.max(kernel.w_zero()), "particle {}: {} vs {}", i, got, want);
+        }
     }
 }
 

@@ -4,6 +4,10 @@
 //! the run's particles. Each particle of the run then scans them branch-free: every
 //! candidate is written to the hit arrays and the hit count advances only when it lies
 //! within the support. Kernel values are evaluated for the hits alone.
+//!
+//! Each thread keeps three candidate sets per run: every point (for fluid particles), the
+//! fluid points only (a rigid particle's list and moving share), and the rigid points only
+//! (a rigid particle's static share, recomputed only where the rigid set changed).
 
 use super::ChunkLists;
 use super::grid::CellGrid;
@@ -29,10 +33,20 @@ pub(super) struct Candidates {
     out_j: Vec<u32>,
     out_gf: Vec<f64>,
     out_w: Vec<f64>,
+    /// The hits of a static sum: (partner id, candidate slot), sorted by id.
+    by_id: Vec<(u32, u32)>,
+}
+
+/// The three sets of one run (see the module's text).
+#[derive(Default)]
+pub(super) struct RunCandidates {
+    pub all: Candidates,
+    pub fluid: Candidates,
+    pub rigid: Candidates,
 }
 
 thread_local! {
-    pub(super) static CANDIDATES: RefCell<Candidates> = RefCell::new(Candidates::default());
+    pub(super) static CANDIDATES: RefCell<RunCandidates> = RefCell::new(RunCandidates::default());
 }
 
 impl Candidates {
@@ -57,7 +71,7 @@ impl Candidates {
 
     /// Gathers the points of the cells `row` of `grid` (u32::MAX: none), with weights `wt`,
     /// that lie within squared distance `h2` of the box `lo`..`hi` around the run's particles
-    /// (`None`: keep all, for periodic domains).
+    /// (`None`: keep all, for periodic domains) and whose index passes `keep`, in grid order.
     pub(super) fn gather(
         &mut self,
         grid: &CellGrid,
@@ -65,6 +79,7 @@ impl Candidates {
         wt: &[f64],
         run_box: Option<(Vec3, Vec3)>,
         h2: f64,
+        keep: impl Fn(u32) -> bool,
     ) {
         let total: usize = row
             .iter()
@@ -97,7 +112,7 @@ impl Candidates {
                 self.z[c] = p.z;
                 self.id[c] = j;
                 self.wt[c] = wt[j as usize];
-                m += (d.norm_squared() < cull) as usize;
+                m += (d.norm_squared() < cull && keep(j)) as usize;
             }
         }
         self.len = m;
@@ -119,9 +134,50 @@ impl Candidates {
         keep_w: bool,
         out: &mut ChunkLists,
     ) -> (f64, f64) {
+        let cnt = self.hits(xi, h2, periodic);
+        if cnt == 0 {
+            return (0.0, 0.0);
+        }
+        let hit = &self.hit[..cnt];
+        let hit_r2 = &self.hit_r2[..cnt];
+        // Kernel values of the hits into fixed buffers, self dropped by not advancing m
+        // (its weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
+        let (oj, ogf, ow) = (
+            &mut self.out_j[..cnt],
+            &mut self.out_gf[..cnt],
+            &mut self.out_w[..cnt],
+        );
+        let (mut s, mut t) = (0.0, 0.0);
+        let mut m = 0usize;
+        for (&k, &r2) in hit.iter().zip(hit_r2) {
+            let k = k as usize;
+            let j = self.id[k];
+            let (w, gf) = kernel.pair(r2.sqrt());
+            let c = m.min(cnt - 1);
+            oj[c] = j;
+            ogf[c] = gf;
+            ow[c] = w;
+            let keep = j != skip;
+            m += keep as usize;
+            let wt = if keep { self.wt[k] } else { 0.0 };
+            s += wt * w;
+            t += wt * r2 * gf;
+        }
+        out.index.extend_from_slice(&oj[..m]);
+        out.grad_factor.extend_from_slice(&ogf[..m]);
+        if keep_w {
+            out.kernel.extend_from_slice(&ow[..m]);
+        }
+        (s, t)
+    }
+
+    /// Writes the slots and squared distances of the candidates within the support of `xi`
+    /// to `hit` and `hit_r2`, and returns how many there are.
+    #[inline]
+    fn hits(&mut self, xi: &Vec3, h2: f64, periodic: Option<&Domain>) -> usize {
         let n = self.len;
         if n == 0 {
-            return (0.0, 0.0);
+            return 0;
         }
         // Two store streams only (candidate slot, r^2), so the loop keeps its pointers in
         // registers; cnt <= k < n keeps the writes in bounds.
@@ -153,33 +209,37 @@ impl Candidates {
                 }
             }
         }
-        // Kernel values of the hits into fixed buffers, self dropped by not advancing m
-        // (its weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
-        let (oj, ogf, ow) = (
-            &mut self.out_j[..cnt],
-            &mut self.out_gf[..cnt],
-            &mut self.out_w[..cnt],
-        );
-        let (mut s, mut t) = (0.0, 0.0);
-        let mut m = 0usize;
-        for (&k, &r2) in hit[..cnt].iter().zip(&hit_r2[..cnt]) {
-            let k = k as usize;
-            let j = self.id[k];
-            let (w, gf) = kernel.pair(r2.sqrt());
-            let c = m.min(cnt - 1);
-            oj[c] = j;
-            ogf[c] = gf;
-            ow[c] = w;
-            let keep = j != skip;
-            m += keep as usize;
-            let wt = if keep { self.wt[k] } else { 0.0 };
-            s += wt * w;
-            t += wt * r2 * gf;
+        cnt
+    }
+
+    /// (sum wt_j W_ij, sum wt_j r_ij^2 (dW/dr)/r) over the candidates within the support of
+    /// `xi` but `skip`, summed in the order of their ids `pid` (so the sum depends on the
+    /// set of partners alone, not on the particles' order: a value cached across steps and
+    /// one recomputed after a restore agree bitwise).
+    pub(super) fn sums_by_id(
+        &mut self,
+        xi: &Vec3,
+        skip: u32,
+        h2: f64,
+        periodic: Option<&Domain>,
+        kernel: &Kernel,
+        pid: &[u32],
+    ) -> (f64, f64) {
+        let cnt = self.hits(xi, h2, periodic);
+        self.by_id.clear();
+        for (h, &k) in self.hit[..cnt].iter().enumerate() {
+            let j = self.id[k as usize];
+            if j != skip {
+                self.by_id.push((pid[j as usize], h as u32));
+            }
         }
-        out.index.extend_from_slice(&oj[..m]);
-        out.grad_factor.extend_from_slice(&ogf[..m]);
-        if keep_w {
-            out.kernel.extend_from_slice(&ow[..m]);
+        self.by_id.sort_unstable();
+        let (mut s, mut t) = (0.0, 0.0);
+        for &(_, h) in &self.by_id {
+            let (k, r2) = (self.hit[h as usize] as usize, self.hit_r2[h as usize]);
+            let (w, gf) = kernel.pair(r2.sqrt());
+            s += self.wt[k] * w;
+            t += self.wt[k] * r2 * gf;
         }
         (s, t)
     }

@@ -37,27 +37,6 @@ impl ChunkLists {
         }
     }
 
-    /// Keeps only the entries from `start` on whose index passes `keep`.
-    pub fn retain_from(&mut self, start: usize, keep: impl Fn(u32) -> bool) {
-        let has_w = self.kernel.len() == self.index.len();
-        let mut w = start;
-        for r in start..self.index.len() {
-            if keep(self.index[r]) {
-                self.index[w] = self.index[r];
-                self.grad_factor[w] = self.grad_factor[r];
-                if has_w {
-                    self.kernel[w] = self.kernel[r];
-                }
-                w += 1;
-            }
-        }
-        self.index.truncate(w);
-        self.grad_factor.truncate(w);
-        if has_w {
-            self.kernel.truncate(w);
-        }
-    }
-
     /// Closes the current particle's run.
     #[inline]
     pub fn finish_particle(&mut self) {

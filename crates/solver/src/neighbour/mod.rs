@@ -2,7 +2,9 @@
 //!
 //! Dynamic particles are re-binned every step; the static boundary grid is built once and
 //! only queried from the cells that hold dynamic particles. Rigid particles list only their
-//! fluid partners (they are static among themselves). Escaped particles are parked: never
+//! fluid partners (they are static among themselves) and scan only the fluid points around
+//! them: their rigid partners' share of the kernel sums is cached between searches and
+//! recomputed only around particles that froze since the last one. Escaped particles are parked: never
 //! searched, never found. Dynamic particles are reordered along the Z-order curve of their
 //! cells for memory locality (parked ones last).
 
@@ -19,7 +21,7 @@ use crate::domain::Domain;
 use crate::kernel::Kernel;
 use crate::par::CHUNK;
 use crate::state::Phase;
-use candidates::CANDIDATES;
+use candidates::{CANDIDATES, Candidates};
 use rayon::prelude::*;
 
 /// Neighbour lists of the dynamic particles, against themselves and against the boundary.
@@ -45,6 +47,14 @@ pub struct Neighbours {
     /// search).
     pub gamma_ready: bool,
     grid: CellGrid,
+    /// Per particle: a rigid particle's rigid partners' share of `kernel_sum` and of
+    /// `gradient_trace`, summed in the order of the partners' ids (so a share cached for
+    /// many steps equals one recomputed after a restore, bitwise); NaN where not known.
+    /// Static until a partner freezes.
+    rigid_share: [Vec<f64>; 2],
+    /// Per cell of `grid`: whether it holds a rigid particle whose share is not known (the
+    /// shares of the rigid particles around it are recomputed).
+    dirty: Vec<bool>,
 }
 
 impl Neighbours {
@@ -53,8 +63,12 @@ impl Neighbours {
         &self.grid
     }
 
-    /// Rebuilds all lists for positions `x` (phases `phase`, kernel-sum weights `w`) against
-    /// the static `boundary_grid` over `bx` (weights `bw`).
+    /// Rebuilds all lists for positions `x` (phases `phase`, stable ids `pid`, kernel-sum
+    /// weights `w`) against the static `boundary_grid` over `bx` (weights `bw`).
+    /// The rigid shares cached by the last search are taken to belong to the same particles,
+    /// reordered through [`Neighbours::permute_rigid_shares`], with any new ones appended;
+    /// after anything else (a restore, another particle set) call
+    /// [`Neighbours::forget_rigid_shares`].
     #[allow(clippy::too_many_arguments)]
     pub fn search(
         &mut self,
@@ -63,6 +77,7 @@ impl Neighbours {
         kernel: &Kernel,
         x: &[Vec3],
         phase: &[Phase],
+        pid: &[u32],
         w: &[f64],
         bw: &[f64],
         boundary_grid: &CellGrid,
@@ -70,6 +85,25 @@ impl Neighbours {
         // Escaped particles are out of every model: parked, neither searched nor found.
         self.grid
             .build_parked(spec, x, |i| phase[i] == Phase::Escaped);
+        // Rigid particles whose share is not known (frozen since the last search) mark their
+        // cell: every rigid particle within reach of one recomputes its share. Particles
+        // that are not rigid forget theirs (they may freeze later).
+        let n = x.len();
+        for share in &mut self.rigid_share {
+            if share.len() > n {
+                share.clear();
+            }
+            crate::buffer::resize_exact(share, n, f64::NAN);
+        }
+        self.dirty.clear();
+        crate::buffer::resize_exact(&mut self.dirty, self.grid.cells(), false);
+        for (i, &ph) in phase.iter().enumerate() {
+            if ph != Phase::Rigid {
+                self.rigid_share[0][i] = f64::NAN;
+            } else if self.rigid_share[0][i].is_nan() {
+                self.dirty[self.grid.cell_of(i) as usize] = true;
+            }
+        }
         let h2 = kernel.support_radius() * kernel.support_radius();
         let chunks = x.len().div_ceil(CHUNK);
         for lists in [&mut self.fluid, &mut self.boundary] {
@@ -80,11 +114,13 @@ impl Neighbours {
         self.gradient_trace.clear();
         crate::buffer::resize_exact(&mut self.gradient_trace, x.len(), 0.0);
         self.gamma_ready = false;
-        let grid = &self.grid;
+        let (grid, dirty) = (&self.grid, &self.dirty);
+        let [share_w, share_t] = &mut self.rigid_share;
         let periodic = domain.any_periodic();
         let fill = |lists: &mut NeighbourLists,
                     sums: &mut [f64],
                     traces: &mut [f64],
+                    shares: (&mut [f64], &mut [f64]),
                     other: &CellGrid,
                     wt: &[f64],
                     skip_self: bool| {
@@ -102,8 +138,10 @@ impl Neighbours {
                 .par_iter_mut()
                 .zip(sums.par_chunks_mut(CHUNK))
                 .zip(traces.par_chunks_mut(CHUNK))
+                .zip(shares.0.par_chunks_mut(CHUNK))
+                .zip(shares.1.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(c, ((out, sum), trace))| {
+                .for_each(|(c, ((((out, sum), trace), share_w), share_t))| {
                     // Reserve last step's size plus 10 % so that the lists do not double.
                     let (len, cap) = (out.index.len(), out.index.capacity());
                     out.clear();
@@ -132,10 +170,15 @@ impl Neighbours {
                         }
                         (lo, hi)
                     };
-                    CANDIDATES.with_borrow_mut(|cand| {
+                    CANDIDATES.with_borrow_mut(|sets| {
                         let mut cell = u32::MAX;
                         // The last row looked up, and the cell coordinates it is around.
                         let mut last_row: Option<([i64; 3], [u32; 27])> = None;
+                        // This run's row, box, whether the other grid is near, which of the
+                        // three candidate sets are gathered, and whether a rigid particle
+                        // froze within reach (dynamic lists only).
+                        let (mut row, mut bbox, mut near) = ([u32::MAX; 27], None, false);
+                        let (mut gathered, mut dirty_run) = ([false; 3], false);
                         for i in c * CHUNK..end {
                             if listed(i) {
                                 // Grow by an eighth rather than doubling when the lists
@@ -146,27 +189,60 @@ impl Neighbours {
                                 }
                                 if grid.cell_of(i) != cell {
                                     cell = grid.cell_of(i);
+                                    gathered = [false; 3];
                                     let coord = grid.cell_coord(cell);
-                                    if other.may_neighbour(coord) {
-                                        let row = match &last_row {
+                                    near = other.may_neighbour(coord);
+                                    if near {
+                                        row = match &last_row {
                                             Some((pc, prow)) => {
                                                 other.neighbour_row_after(spec, coord, *pc, prow)
                                             }
                                             None => other.neighbour_row(spec, coord),
                                         };
                                         last_row = Some((coord, row));
-                                        let run_box = (!periodic).then(|| run_box(i, end, cell));
-                                        cand.gather(other, &row, wt, run_box, h2);
-                                    } else {
-                                        cand.clear();
+                                        bbox = (!periodic).then(|| run_box(i, end, cell));
+                                        dirty_run = skip_self
+                                            && row
+                                                .iter()
+                                                .any(|&r| r != u32::MAX && dirty[r as usize]);
                                     }
                                 }
-                                let start = out.index.len();
-                                let (s, t) = cand.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
-                                sum[i - c * CHUNK] += s;
-                                trace[i - c * CHUNK] += t;
-                                if phase[i] != Phase::Fluid {
-                                    out.retain_from(start, |j| phase[j as usize] == Phase::Fluid);
+                                // Fluid particles scan every point; rigid ones (listed in the
+                                // dynamic lists only) the fluid points, plus the rigid points
+                                // where their share must be recomputed.
+                                let rigid = phase[i] == Phase::Rigid;
+                                let mut take = |set: usize, c: &mut Candidates| {
+                                    if !std::mem::replace(&mut gathered[set], true) {
+                                        if !near {
+                                            c.clear();
+                                        } else if set == 0 {
+                                            c.gather(other, &row, wt, bbox, h2, |_| true);
+                                        } else {
+                                            let want = [Phase::Fluid, Phase::Fluid, Phase::Rigid];
+                                            let keep = |j: u32| phase[j as usize] == want[set];
+                                            c.gather(other, &row, wt, bbox, h2, keep);
+                                        }
+                                    }
+                                };
+                                let set = if rigid {
+                                    &mut sets.fluid
+                                } else {
+                                    &mut sets.all
+                                };
+                                take(rigid as usize, set);
+                                let (s, t) = set.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
+                                let l = i - c * CHUNK;
+                                sum[l] += s;
+                                trace[l] += t;
+                                if rigid {
+                                    if dirty_run || share_w[l].is_nan() {
+                                        take(2, &mut sets.rigid);
+                                        let me = i as u32;
+                                        (share_w[l], share_t[l]) =
+                                            sets.rigid.sums_by_id(&x[i], me, h2, pd, kernel, pid);
+                                    }
+                                    sum[l] += share_w[l];
+                                    trace[l] += share_t[l];
                                 }
                             }
                             out.finish_particle();
@@ -178,18 +254,42 @@ impl Neighbours {
             &mut self.fluid,
             &mut self.kernel_sum,
             &mut self.gradient_trace,
+            (share_w, share_t),
             grid,
             w,
             true,
         );
+        // Rigid particles are not listed against the boundary: their shares stay as they are.
         fill(
             &mut self.boundary,
             &mut self.kernel_sum,
             &mut self.gradient_trace,
+            (share_w, share_t),
             boundary_grid,
             bw,
             false,
         );
+    }
+
+    /// Reorders the cached rigid shares with the particles (new index k: old particle
+    /// `perm[k]`; particles beyond the cache's end are new, their shares unknown).
+    pub fn permute_rigid_shares(&mut self, perm: &[u32], scratch: &mut Vec<f64>) {
+        for share in &mut self.rigid_share {
+            scratch.clear();
+            crate::buffer::reserve_for(scratch, perm.len());
+            scratch.extend(
+                perm.iter()
+                    .map(|&k| share.get(k as usize).copied().unwrap_or(f64::NAN)),
+            );
+            std::mem::swap(share, scratch);
+        }
+    }
+
+    /// Drops the cached rigid shares: the next search recomputes every one.
+    pub fn forget_rigid_shares(&mut self) {
+        for share in &mut self.rigid_share {
+            share.clear();
+        }
     }
 
     /// The pressure-gradient factor gamma_i, if the renormalisation ran (else None: 1).
@@ -204,6 +304,8 @@ impl Neighbours {
             + self.boundary.heap_bytes()
             + self.grid.heap_bytes()
             + (self.kernel_sum.capacity() + self.gradient_trace.capacity()) * 8
+            + self.rigid_share.iter().map(Vec::capacity).sum::<usize>() * 8
+            + self.dirty.capacity()
             + self.volume_gradient.capacity() * 24
     }
 }

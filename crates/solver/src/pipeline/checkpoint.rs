@@ -150,6 +150,9 @@ impl Solver {
         self.grown = c.grown;
         self.escaped = c.escaped as usize;
         self.pending_order = (!c.order.is_empty()).then_some(c.order);
+        // The cached rigid shares are another state's: the next search recomputes them (in
+        // the partners' id order, so bitwise as the saved run has them).
+        self.neighbours.forget_rigid_shares();
         // The next step searches afresh; scratch sized now so nothing reads a stale length.
         self.scratch.resize(n);
         Ok(())
