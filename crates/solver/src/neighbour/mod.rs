@@ -55,6 +55,10 @@ pub struct Neighbours {
     /// Per cell of `grid`: whether it holds a rigid particle whose share is not known (the
     /// shares of the rigid particles around it are recomputed).
     dirty: Vec<bool>,
+    /// Whether `dirty` marks any cell, and whether any particle was rigid at the last
+    /// search (else the shares are all unknown and reordering them is skipped).
+    any_dirty: bool,
+    any_rigid: bool,
 }
 
 impl Neighbours {
@@ -97,13 +101,21 @@ impl Neighbours {
         }
         self.dirty.clear();
         crate::buffer::resize_exact(&mut self.dirty, self.grid.cells(), false);
-        for (i, &ph) in phase.iter().enumerate() {
-            if ph != Phase::Rigid {
-                self.rigid_share[0][i] = f64::NAN;
-            } else if self.rigid_share[0][i].is_nan() {
-                self.dirty[self.grid.cell_of(i) as usize] = true;
+        let (mut any_dirty, mut any_rigid) = (false, false);
+        if self.any_rigid || phase.contains(&Phase::Rigid) {
+            for (i, &ph) in phase.iter().enumerate() {
+                if ph != Phase::Rigid {
+                    self.rigid_share[0][i] = f64::NAN;
+                } else {
+                    any_rigid = true;
+                    if self.rigid_share[0][i].is_nan() {
+                        self.dirty[self.grid.cell_of(i) as usize] = true;
+                        any_dirty = true;
+                    }
+                }
             }
         }
+        (self.any_dirty, self.any_rigid) = (any_dirty, any_rigid);
         let h2 = kernel.support_radius() * kernel.support_radius();
         let chunks = x.len().div_ceil(CHUNK);
         for lists in [&mut self.fluid, &mut self.boundary] {
@@ -115,6 +127,7 @@ impl Neighbours {
         crate::buffer::resize_exact(&mut self.gradient_trace, x.len(), 0.0);
         self.gamma_ready = false;
         let (grid, dirty) = (&self.grid, &self.dirty);
+        let (any_dirty, any_rigid) = (self.any_dirty, self.any_rigid);
         let [share_w, share_t] = &mut self.rigid_share;
         let periodic = domain.any_periodic();
         let fill = |lists: &mut NeighbourLists,
@@ -170,84 +183,96 @@ impl Neighbours {
                         }
                         (lo, hi)
                     };
-                    CANDIDATES.with_borrow_mut(|sets| {
-                        let mut cell = u32::MAX;
-                        // The last row looked up, and the cell coordinates it is around.
-                        let mut last_row: Option<([i64; 3], [u32; 27])> = None;
-                        // This run's row, box, whether the other grid is near, which of the
-                        // three candidate sets are gathered, and whether a rigid particle
-                        // froze within reach (dynamic lists only).
-                        let (mut row, mut bbox, mut near) = ([u32::MAX; 27], None, false);
-                        let (mut gathered, mut dirty_run) = ([false; 3], false);
-                        for i in c * CHUNK..end {
-                            if listed(i) {
-                                // Grow by an eighth rather than doubling when the lists
-                                // outgrow their reserve (compression at impact).
-                                if out.index.capacity() - out.index.len() < 512 {
-                                    let extra = (out.index.capacity() / 8).max(1024);
-                                    out.reserve_exact(extra, keep_w);
-                                }
-                                if grid.cell_of(i) != cell {
-                                    cell = grid.cell_of(i);
-                                    gathered = [false; 3];
-                                    let coord = grid.cell_coord(cell);
-                                    near = other.may_neighbour(coord);
-                                    if near {
-                                        row = match &last_row {
-                                            Some((pc, prow)) => {
-                                                other.neighbour_row_after(spec, coord, *pc, prow)
-                                            }
-                                            None => other.neighbour_row(spec, coord),
-                                        };
-                                        last_row = Some((coord, row));
-                                        bbox = (!periodic).then(|| run_box(i, end, cell));
-                                        dirty_run = skip_self
-                                            && row
-                                                .iter()
-                                                .any(|&r| r != u32::MAX && dirty[r as usize]);
+                    // Monomorphised over whether any particle is rigid, so that all-fluid
+                    // scenes run the plain loop.
+                    macro_rules! run {
+                        ($rigid:literal) => {
+                        CANDIDATES.with_borrow_mut(|sets| {
+                            let mut cell = u32::MAX;
+                            // The last row looked up, and the cell coordinates it is around.
+                            let mut last_row: Option<([i64; 3], [u32; 27])> = None;
+                            // This run's row, box, whether the other grid is near, which of the
+                            // three candidate sets are gathered, and whether a rigid particle
+                            // froze within reach (dynamic lists only).
+                            let (mut row, mut bbox, mut near) = ([u32::MAX; 27], None, false);
+                            let (mut gathered, mut dirty_run) = ([false; 3], false);
+                            for i in c * CHUNK..end {
+                                if listed(i) {
+                                    // Grow by an eighth rather than doubling when the lists
+                                    // outgrow their reserve (compression at impact).
+                                    if out.index.capacity() - out.index.len() < 512 {
+                                        let extra = (out.index.capacity() / 8).max(1024);
+                                        out.reserve_exact(extra, keep_w);
                                     }
-                                }
-                                // Fluid particles scan every point; rigid ones (listed in the
-                                // dynamic lists only) the fluid points, plus the rigid points
-                                // where their share must be recomputed.
-                                let rigid = phase[i] == Phase::Rigid;
-                                let mut take = |set: usize, c: &mut Candidates| {
-                                    if !std::mem::replace(&mut gathered[set], true) {
-                                        if !near {
-                                            c.clear();
-                                        } else if set == 0 {
-                                            c.gather(other, &row, wt, bbox, h2, |_| true);
-                                        } else {
-                                            let want = [Phase::Fluid, Phase::Fluid, Phase::Rigid];
-                                            let keep = |j: u32| phase[j as usize] == want[set];
-                                            c.gather(other, &row, wt, bbox, h2, keep);
+                                    if grid.cell_of(i) != cell {
+                                        cell = grid.cell_of(i);
+                                        gathered = [false; 3];
+                                        let coord = grid.cell_coord(cell);
+                                        near = other.may_neighbour(coord);
+                                        if near {
+                                            row = match &last_row {
+                                                Some((pc, prow)) => {
+                                                    other.neighbour_row_after(spec, coord, *pc, prow)
+                                                }
+                                                None => other.neighbour_row(spec, coord),
+                                            };
+                                            last_row = Some((coord, row));
+                                            bbox = (!periodic).then(|| run_box(i, end, cell));
+                                            dirty_run = skip_self
+                                                && any_dirty
+                                                && row
+                                                    .iter()
+                                                    .any(|&r| r != u32::MAX && dirty[r as usize]);
                                         }
                                     }
-                                };
-                                let set = if rigid {
-                                    &mut sets.fluid
-                                } else {
-                                    &mut sets.all
-                                };
-                                take(rigid as usize, set);
-                                let (s, t) = set.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
-                                let l = i - c * CHUNK;
-                                sum[l] += s;
-                                trace[l] += t;
-                                if rigid {
-                                    if dirty_run || share_w[l].is_nan() {
-                                        take(2, &mut sets.rigid);
-                                        let me = i as u32;
-                                        (share_w[l], share_t[l]) =
-                                            sets.rigid.sums_by_id(&x[i], me, h2, pd, kernel, pid);
+                                    // Fluid particles scan every point; rigid ones (listed in the
+                                    // dynamic lists only) the fluid points, plus the rigid points
+                                    // where their share must be recomputed.
+                                    let rigid = $rigid && phase[i] == Phase::Rigid;
+                                    let mut take = |set: usize, c: &mut Candidates| {
+                                        if !std::mem::replace(&mut gathered[set], true) {
+                                            if !near {
+                                                c.clear();
+                                            } else if set == 0 {
+                                                c.gather(other, &row, wt, bbox, h2, |_| true);
+                                            } else {
+                                                let want = [Phase::Fluid, Phase::Fluid, Phase::Rigid];
+                                                let keep = |j: u32| phase[j as usize] == want[set];
+                                                c.gather(other, &row, wt, bbox, h2, keep);
+                                            }
+                                        }
+                                    };
+                                    let set = if rigid {
+                                        &mut sets.fluid
+                                    } else {
+                                        &mut sets.all
+                                    };
+                                    take(rigid as usize, set);
+                                    let (s, t) = set.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
+                                    let l = i - c * CHUNK;
+                                    sum[l] += s;
+                                    trace[l] += t;
+                                    if rigid {
+                                        if dirty_run || share_w[l].is_nan() {
+                                            take(2, &mut sets.rigid);
+                                            let me = i as u32;
+                                            (share_w[l], share_t[l]) =
+                                                sets.rigid.sums_by_id(&x[i], me, h2, pd, kernel, pid);
+                                        }
+                                        sum[l] += share_w[l];
+                                        trace[l] += share_t[l];
                                     }
-                                    sum[l] += share_w[l];
-                                    trace[l] += share_t[l];
                                 }
+                                out.finish_particle();
                             }
-                            out.finish_particle();
-                        }
-                    });
+                        });
+                        };
+                    }
+                    if any_rigid {
+                        run!(true);
+                    } else {
+                        run!(false);
+                    }
                 });
         };
         fill(
@@ -274,6 +299,10 @@ impl Neighbours {
     /// Reorders the cached rigid shares with the particles (new index k: old particle
     /// `perm[k]`; particles beyond the cache's end are new, their shares unknown).
     pub fn permute_rigid_shares(&mut self, perm: &[u32], scratch: &mut Vec<f64>) {
+        if !self.any_rigid {
+            // All unknown: nothing to move.
+            return;
+        }
         for share in &mut self.rigid_share {
             scratch.clear();
             crate::buffer::reserve_for(scratch, perm.len());
@@ -287,6 +316,7 @@ impl Neighbours {
 
     /// Drops the cached rigid shares: the next search recomputes every one.
     pub fn forget_rigid_shares(&mut self) {
+        self.any_rigid = false;
         for share in &mut self.rigid_share {
             share.clear();
         }

@@ -180,10 +180,13 @@ impl Stage for Weiler2018 {
         // branch there made the stage 2.8 times slower when inlined, 7 % out of line).
         // $pair: weight of the pair of rows (a, b) along d; $side: of row a's one-sided (wall
         // or frozen) partner. $periodic: a literal, so that the non-periodic pair loops take
-        // x_i - x_j untested.
+        // x_i - x_j untested; $all: every particle is fluid, rows are particles (the pair
+        // loops then skip the row map: 6 % of the stage on the all-fluid bench block).
         macro_rules! solve_with {
-            ($pair:expr, $side:expr, $periodic:literal) => {{
+            ($pair:expr, $side:expr, $periodic:literal, $all:literal) => {{
                 let delta = |a: &Vec3, b: &Vec3| if $periodic { dom.delta(a, b) } else { a - b };
+                // Row b of particle j (u32::MAX: none).
+                let row_of_j = |j: usize| if $all { j as u32 } else { row_of[j] };
                 // Pair coefficient c_ij such that K_ij = c_ij x_ij x_ij^T.
                 let pair_w = $pair;
                 let side = $side;
@@ -275,8 +278,8 @@ impl Stage for Weiler2018 {
                         None => {
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
-                                let b = row_of[j];
-                                if b == u32::MAX {
+                                let b = row_of_j(j);
+                                if !$all && b == u32::MAX {
                                     continue;
                                 }
                                 let b = b as usize;
@@ -290,8 +293,8 @@ impl Stage for Weiler2018 {
                             let mut s = [0.0; 6];
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
-                                let b = row_of[j];
-                                if b == u32::MAX {
+                                let b = row_of_j(j);
+                                if !$all && b == u32::MAX {
                                     continue;
                                 }
                                 let b = b as usize;
@@ -365,11 +368,12 @@ impl Stage for Weiler2018 {
         let side = |a: usize, d: &Vec3| quartic::side_weight(&lam[a], d);
         let one = |_: usize, _: usize, _: &Vec3| 1.0;
         let side_one = |_: usize, _: &Vec3| 1.0;
-        let info = match (corrected, dom.any_periodic()) {
-            (true, true) => solve_with!(pair, side, true),
-            (true, false) => solve_with!(pair, side, false),
-            (false, true) => solve_with!(one, side_one, true),
-            (false, false) => solve_with!(one, side_one, false),
+        let info = match (corrected, dom.any_periodic(), m == n) {
+            (true, true, _) => solve_with!(pair, side, true, false),
+            (true, false, _) => solve_with!(pair, side, false, false),
+            (false, true, _) => solve_with!(one, side_one, true, false),
+            (false, false, true) => solve_with!(one, side_one, false, true),
+            (false, false, false) => solve_with!(one, side_one, false, false),
         };
         self.last = info;
         let (x, row_of) = (&self.x, &self.row_of);
