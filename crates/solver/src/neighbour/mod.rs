@@ -9,6 +9,7 @@
 //! cells for memory locality (parked ones last).
 
 mod candidates;
+mod fill;
 pub mod grid;
 mod lists;
 pub mod zorder;
@@ -21,7 +22,7 @@ use crate::domain::Domain;
 use crate::kernel::Kernel;
 use crate::par::CHUNK;
 use crate::state::Phase;
-use candidates::{CANDIDATES, Candidates};
+use fill::{ChunkOut, Fill};
 use rayon::prelude::*;
 
 /// Neighbour lists of the dynamic particles, against themselves and against the boundary.
@@ -126,174 +127,52 @@ impl Neighbours {
         self.gradient_trace.clear();
         crate::buffer::resize_exact(&mut self.gradient_trace, x.len(), 0.0);
         self.gamma_ready = false;
-        let (grid, dirty) = (&self.grid, &self.dirty);
-        let (any_dirty, any_rigid) = (self.any_dirty, self.any_rigid);
         let [share_w, share_t] = &mut self.rigid_share;
-        let periodic = domain.any_periodic();
-        let fill = |lists: &mut NeighbourLists,
-                    sums: &mut [f64],
-                    traces: &mut [f64],
-                    shares: (&mut [f64], &mut [f64]),
-                    other: &CellGrid,
-                    wt: &[f64],
-                    skip_self: bool| {
-            // The fluid lists keep W_ij too (XSPH, CSF normals); the boundary lists do not.
-            let keep_w = skip_self;
-            // Rigid particles list their fluid neighbours (heat, and the pairs' symmetry)
-            // but never other rigid or boundary particles: static among themselves.
-            let listed = |i: usize| match phase[i] {
-                Phase::Fluid => true,
-                Phase::Rigid => skip_self,
-                Phase::Escaped => false,
-            };
+        let any_rigid = self.any_rigid;
+        let mut fill = Fill {
+            spec,
+            domain,
+            kernel,
+            x,
+            phase,
+            pid,
+            grid: &self.grid,
+            other: &self.grid,
+            wt: w,
+            dirty: &self.dirty,
+            any_dirty: self.any_dirty,
+            dynamic: true,
+            h2,
+        };
+        // Rigid particles are not listed against the boundary: their shares stay as they are.
+        for (lists, boundary) in [(&mut self.fluid, false), (&mut self.boundary, true)] {
+            if boundary {
+                (fill.other, fill.wt, fill.dynamic) = (boundary_grid, bw, false);
+            }
+            let fill = &fill;
             lists
                 .chunks
                 .par_iter_mut()
-                .zip(sums.par_chunks_mut(CHUNK))
-                .zip(traces.par_chunks_mut(CHUNK))
-                .zip(shares.0.par_chunks_mut(CHUNK))
-                .zip(shares.1.par_chunks_mut(CHUNK))
+                .zip(self.kernel_sum.par_chunks_mut(CHUNK))
+                .zip(self.gradient_trace.par_chunks_mut(CHUNK))
+                .zip(share_w.par_chunks_mut(CHUNK))
+                .zip(share_t.par_chunks_mut(CHUNK))
                 .enumerate()
-                .for_each(|(c, ((((out, sum), trace), share_w), share_t))| {
-                    // Reserve last step's size plus 10 % so that the lists do not double.
-                    let (len, cap) = (out.index.len(), out.index.capacity());
-                    out.clear();
-                    if cap < len + len / 10 {
-                        out.reserve_exact(len + len / 10, keep_w);
-                    }
-                    // Consecutive particles mostly share a cell (Z-order): gather its
-                    // neighbour cells' points once per run.
-                    let skip = |i: usize| if skip_self { i as u32 } else { u32::MAX };
-                    let pd = if periodic { Some(domain) } else { None };
-                    let end = ((c + 1) * CHUNK).min(x.len());
-                    // Bounding box of the listed particles that will reuse the gather made
-                    // for particle i: those up to the next listed particle of another cell
-                    // (unlisted particles are skipped and do not end the run).
-                    let run_box = |i: usize, end: usize, cell: u32| {
-                        let (mut lo, mut hi) = (x[i], x[i]);
-                        for (j, xj) in x.iter().enumerate().take(end).skip(i + 1) {
-                            if !listed(j) {
-                                continue;
-                            }
-                            if grid.cell_of(j) != cell {
-                                break;
-                            }
-                            lo = lo.inf(xj);
-                            hi = hi.sup(xj);
-                        }
-                        (lo, hi)
+                .for_each(|(c, ((((lists, sum), trace), share_w), share_t))| {
+                    let o = ChunkOut {
+                        lists,
+                        sum,
+                        trace,
+                        share_w,
+                        share_t,
                     };
-                    // Monomorphised over whether any particle is rigid, so that all-fluid
-                    // scenes run the plain loop.
-                    macro_rules! run {
-                        ($rigid:literal) => {
-                        CANDIDATES.with_borrow_mut(|sets| {
-                            let mut cell = u32::MAX;
-                            // The last row looked up, and the cell coordinates it is around.
-                            let mut last_row: Option<([i64; 3], [u32; 27])> = None;
-                            // This run's row, box, whether the other grid is near, which of the
-                            // three candidate sets are gathered, and whether a rigid particle
-                            // froze within reach (dynamic lists only).
-                            let (mut row, mut bbox, mut near) = ([u32::MAX; 27], None, false);
-                            let (mut gathered, mut dirty_run) = ([false; 3], false);
-                            for i in c * CHUNK..end {
-                                if listed(i) {
-                                    // Grow by an eighth rather than doubling when the lists
-                                    // outgrow their reserve (compression at impact).
-                                    if out.index.capacity() - out.index.len() < 512 {
-                                        let extra = (out.index.capacity() / 8).max(1024);
-                                        out.reserve_exact(extra, keep_w);
-                                    }
-                                    if grid.cell_of(i) != cell {
-                                        cell = grid.cell_of(i);
-                                        gathered = [false; 3];
-                                        let coord = grid.cell_coord(cell);
-                                        near = other.may_neighbour(coord);
-                                        if near {
-                                            row = match &last_row {
-                                                Some((pc, prow)) => {
-                                                    other.neighbour_row_after(spec, coord, *pc, prow)
-                                                }
-                                                None => other.neighbour_row(spec, coord),
-                                            };
-                                            last_row = Some((coord, row));
-                                            bbox = (!periodic).then(|| run_box(i, end, cell));
-                                            dirty_run = skip_self
-                                                && any_dirty
-                                                && row
-                                                    .iter()
-                                                    .any(|&r| r != u32::MAX && dirty[r as usize]);
-                                        }
-                                    }
-                                    // Fluid particles scan every point; rigid ones (listed in the
-                                    // dynamic lists only) the fluid points, plus the rigid points
-                                    // where their share must be recomputed.
-                                    let rigid = $rigid && phase[i] == Phase::Rigid;
-                                    let mut take = |set: usize, c: &mut Candidates| {
-                                        if !std::mem::replace(&mut gathered[set], true) {
-                                            if !near {
-                                                c.clear();
-                                            } else if set == 0 {
-                                                c.gather(other, &row, wt, bbox, h2, |_| true);
-                                            } else {
-                                                let want = [Phase::Fluid, Phase::Fluid, Phase::Rigid];
-                                                let keep = |j: u32| phase[j as usize] == want[set];
-                                                c.gather(other, &row, wt, bbox, h2, keep);
-                                            }
-                                        }
-                                    };
-                                    let set = if rigid {
-                                        &mut sets.fluid
-                                    } else {
-                                        &mut sets.all
-                                    };
-                                    take(rigid as usize, set);
-                                    let (s, t) = set.scan(&x[i], skip(i), h2, pd, kernel, keep_w, out);
-                                    let l = i - c * CHUNK;
-                                    sum[l] += s;
-                                    trace[l] += t;
-                                    if rigid {
-                                        if dirty_run || share_w[l].is_nan() {
-                                            take(2, &mut sets.rigid);
-                                            let me = i as u32;
-                                            (share_w[l], share_t[l]) =
-                                                sets.rigid.sums_by_id(&x[i], me, h2, pd, kernel, pid);
-                                        }
-                                        sum[l] += share_w[l];
-                                        trace[l] += share_t[l];
-                                    }
-                                }
-                                out.finish_particle();
-                            }
-                        });
-                        };
-                    }
                     if any_rigid {
-                        run!(true);
+                        fill.chunk::<true>(c, o);
                     } else {
-                        run!(false);
+                        fill.chunk::<false>(c, o);
                     }
                 });
-        };
-        fill(
-            &mut self.fluid,
-            &mut self.kernel_sum,
-            &mut self.gradient_trace,
-            (share_w, share_t),
-            grid,
-            w,
-            true,
-        );
-        // Rigid particles are not listed against the boundary: their shares stay as they are.
-        fill(
-            &mut self.boundary,
-            &mut self.kernel_sum,
-            &mut self.gradient_trace,
-            (share_w, share_t),
-            boundary_grid,
-            bw,
-            false,
-        );
+        }
     }
 
     /// Reorders the cached rigid shares with the particles (new index k: old particle
