@@ -28,16 +28,8 @@ fn blob(walls: WallParticles) -> Solver {
     let mut p = ParticleSet::default();
     let mut seed = 5u64;
     for x in sampling::sphere(Vec3::zeros(), 0.1, s) {
-        let j = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
-        let v = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
+        let j = common::lcg_vec(&mut seed);
+        let v = common::lcg_vec(&mut seed);
         let m = (common::lcg(&mut seed) > 0.0) as u16;
         let rho = if m == 0 { 1000.0 } else { 3950.0 };
         p.push_fluid(x + j * (0.3 * s), v, s * s * s, rho, m);

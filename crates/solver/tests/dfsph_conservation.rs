@@ -25,11 +25,7 @@ fn periodic_block_conserves_momentum() {
     let mut p = ParticleSet::default();
     let mut seed = 7u64;
     for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
-        let v = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        ) * 0.02;
+        let v = common::lcg_vec(&mut seed) * 0.02;
         p.push_fluid(x, v + Vec3::new(0.01, 0.0, 0.0), s * s * s, 1000.0, 0);
     }
     let (m0, scale) = momentum(&p);

@@ -16,11 +16,7 @@ fn solver(jitter: f64, correct: bool) -> Solver {
     let mut p = ParticleSet::default();
     let mut seed = 11u64;
     for x in sampling::block(Vec3::zeros(), Vec3::repeat(L), s) {
-        let dx = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
+        let dx = common::lcg_vec(&mut seed);
         p.push_fluid(x + dx * (jitter * s), Vec3::zeros(), s * s * s, 1000.0, 0);
     }
     let mut params = common::params(R, Vec3::zeros());

@@ -148,11 +148,7 @@ fn isolated_blob_conserves_enthalpy() {
     let mut p = ParticleSet::default();
     let mut seed = 11u64;
     for x in sampling::sphere(Vec3::zeros(), 0.1, s) {
-        let j = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
+        let j = common::lcg_vec(&mut seed);
         let m = (common::lcg(&mut seed) > 0.0) as u16;
         let rho = if m == 0 { 3950.0 } else { 7850.0 };
         p.push_fluid(x + j * (0.3 * s), Vec3::zeros(), s * s * s, rho, m);

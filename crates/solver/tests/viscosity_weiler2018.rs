@@ -109,16 +109,8 @@ fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64, corrected: bool)
     let mut p = ParticleSet::default();
     let mut seed = seed;
     for x in sampling::sphere(Vec3::repeat(0.1), 0.12, s) {
-        let v = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
-        let j = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
+        let v = common::lcg_vec(&mut seed);
+        let j = common::lcg_vec(&mut seed);
         p.push_fluid(x + j * (jitter * s), v, s * s * s, 1000.0, 0);
     }
     let domain = Domain {
@@ -318,16 +310,8 @@ fn fluid_rows_solve_the_system_beside_rigid_and_escaped_particles() {
     let mut seed = 7u64;
     let mut p = ParticleSet::default();
     for x in sampling::block(Vec3::zeros(), Vec3::repeat(l), s) {
-        let j = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
-        let v = Vec3::new(
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-            common::lcg(&mut seed),
-        );
+        let j = common::lcg_vec(&mut seed);
+        let v = common::lcg_vec(&mut seed);
         p.push_fluid(x + j * (0.2 * s), v, s * s * s, 1000.0, 0);
     }
     for i in 0..p.len() {

@@ -34,6 +34,13 @@ pub fn lcg(seed: &mut u64) -> f64 {
     ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
 }
 
+/// A vector of three successive [`lcg`] draws (x, y, z in that order), each in [-0.5, 0.5).
+pub fn lcg_vec(seed: &mut u64) -> Vec3 {
+    let x = lcg(seed);
+    let y = lcg(seed);
+    Vec3::new(x, y, lcg(seed))
+}
+
 /// A solver over `p` in a fully periodic cube of edge l [m], no walls, no gravity.
 pub fn periodic_solver(r: f64, l: f64, p: ParticleSet) -> Solver {
     let domain = Domain {
