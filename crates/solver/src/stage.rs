@@ -92,10 +92,7 @@ pub trait Stage: Send {
             f: Vec::with_capacity(f),
             u: Vec::with_capacity(u),
         };
-        self.visit_state(&mut |v| match v {
-            StateValue::Real(x) => state.f.push(x),
-            StateValue::Integer(k) => state.u.push(k),
-        });
+        self.visit_state(&mut |v| state.push(v));
         state
     }
 
@@ -112,6 +109,16 @@ pub struct StageState {
     pub f: Vec<f64>,
     /// Integer values.
     pub u: Vec<u32>,
+}
+
+impl StageState {
+    /// Appends one visited value to its kind's list.
+    pub fn push(&mut self, v: StateValue) {
+        match v {
+            StateValue::Real(x) => self.f.push(x),
+            StateValue::Integer(k) => self.u.push(k),
+        }
+    }
 }
 
 /// One value of a stage's state (see [`Stage::visit_state`]).

@@ -163,10 +163,7 @@ mod tests {
             boundary: vec![vec![], vec![c(3, -0.5)], vec![]],
         };
         let mut state = crate::stage::StageState::default();
-        contacts.visit(&mut |v| match v {
-            StateValue::Real(x) => state.f.push(x),
-            StateValue::Integer(k) => state.u.push(k),
-        });
+        contacts.visit(&mut |v| state.push(v));
         assert_eq!((state.u.len(), state.f.len()), (11, 4));
         let (mut ku, mut kf) = (0, 0);
         let back = RigidContacts::load(&state.u, &state.f, &mut ku, &mut kf).unwrap();
