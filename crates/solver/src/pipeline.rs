@@ -23,21 +23,23 @@ use std::time::Instant;
 mod checkpoint;
 pub use checkpoint::{Checkpoint, CheckpointRef};
 
-/// The pressure solver's view of a [`Solver`], borrowing fields (not `self`) so that the
-/// velocities and warm-start stiffnesses stay mutably borrowable beside it.
+/// The pressure solver's view of a [`Solver`]'s live particles, borrowing fields (not
+/// `self`) so that the velocities and warm-start stiffnesses stay mutably borrowable beside
+/// it.
 macro_rules! view {
-    ($s:ident) => {
+    ($s:ident) => {{
+        let live = $s.particles.live();
         dfsph::View {
-            x: &$s.particles.x,
-            rest_volume: &$s.particles.rest_volume,
-            phase: &$s.particles.phase,
+            x: &$s.particles.x[..live],
+            rest_volume: &$s.particles.rest_volume[..live],
+            phase: &$s.particles.phase[..live],
             nb: &$s.neighbours,
             bx: $s.boundary.x(),
             bvol: &$s.boundary.volume,
             domain: &$s.domain,
             kernel: &$s.kernel,
         }
-    };
+    }};
 }
 
 /// The fraction by which a step may exceed the CFL step to land on an output time. Output
@@ -298,8 +300,17 @@ impl Solver {
             + (self.scratch.alpha.capacity() * 2 + self.accel.capacity() * 3) * 8
     }
 
+    /// The next reorder's order from the last search's grid: its particles in Z-order
+    /// (escaped ones last), then the parked tail it did not cover.
+    fn search_order(&self) -> impl Iterator<Item = u32> + '_ {
+        let searched = self.neighbours.searched() as u32;
+        let n = self.particles.len() as u32;
+        self.neighbours.grid().z_order().chain(searched..n)
+    }
+
     /// Reorders particles along the Z-order curve of their cells, using the order of the
     /// last neighbour search (a step old, so nearly sorted, and no second grid is needed).
+    /// Escaped particles go last and out of every model ([`ParticleSet::live`]).
     fn reorder(&mut self) {
         let pending = self.pending_order.take();
         if let (Some(order), false) = (pending, self.grown) {
@@ -307,19 +318,26 @@ impl Solver {
         } else if self.neighbours.grid().cells() == 0 || self.grown {
             self.grown = false;
             let mut grid = crate::neighbour::CellGrid::default();
-            grid.build(&self.spec, &self.particles.x);
+            let phase = &self.particles.phase;
+            grid.build_parked(&self.spec, &self.particles.x, |i| {
+                phase[i] == Phase::Escaped
+            });
             self.perm.clear();
             crate::buffer::reserve_for(&mut self.perm, self.particles.len());
             self.perm.extend(grid.z_order());
         } else {
-            self.perm.clear();
-            crate::buffer::reserve_for(&mut self.perm, self.particles.len());
-            self.perm.extend(self.neighbours.grid().z_order());
+            let mut perm = std::mem::take(&mut self.perm);
+            perm.clear();
+            crate::buffer::reserve_for(&mut perm, self.particles.len());
+            perm.extend(self.search_order());
+            self.perm = perm;
         }
         self.particles
             .permute(&self.perm, &mut self.permute_scratch);
+        self.particles.park_escaped_tail();
+        let live = self.particles.live();
         self.neighbours
-            .permute_rigid_shares(&self.perm, self.permute_scratch.reals());
+            .permute_rigid_shares(&self.perm[..live], self.permute_scratch.reals());
     }
 
     /// Neighbour search, densities and DFSPH factors for the current positions.
@@ -327,40 +345,40 @@ impl Solver {
         self.pending_order = None;
         let t0 = Instant::now();
         let p = &self.particles;
+        let live = p.live();
         self.neighbours.search(
             &self.spec,
             &self.domain,
             &self.kernel,
-            &p.x,
-            &p.phase,
-            &p.id,
-            &p.rest_volume,
+            &p.x[..live],
+            &p.phase[..live],
+            &p.id[..live],
+            &p.rest_volume[..live],
             &self.boundary.volume,
             self.boundary.grid(),
         );
         let t1 = Instant::now();
-        let p = &self.particles;
-        self.scratch.resize(p.len());
+        self.scratch.resize(live);
         {
             let view = view!(self);
             dfsph::compute_density(
                 &view,
-                &self.particles.rest_density,
-                &mut self.particles.density,
+                &self.particles.rest_density[..live],
+                &mut self.particles.density[..live],
             );
         }
         if self.params.gradient_correction {
             let p = &self.particles;
             gradient_correction_bonet1999::renormalise(
                 &mut self.neighbours,
-                &p.phase,
-                &p.density,
-                &p.rest_density,
+                &p.phase[..live],
+                &p.density[..live],
+                &p.rest_density[..live],
             );
         }
         // The volume gradient lives with the lists it was summed over (CSF reads it).
         let mut gradient = std::mem::take(&mut self.neighbours.volume_gradient);
-        crate::buffer::resize_exact(&mut gradient, self.particles.len(), Vec3::zeros());
+        crate::buffer::resize_exact(&mut gradient, live, Vec3::zeros());
         let view = view!(self);
         dfsph::compute_factor(&view, &mut self.scratch.alpha, &mut gradient);
         self.neighbours.volume_gradient = gradient;
@@ -416,7 +434,6 @@ impl Solver {
     /// Advances one time step no longer than `cap` [s] (to land on output times).
     pub fn step_capped(&mut self, cap: f64) -> Result<StepInfo, SolverError> {
         let mut info = StepInfo::default();
-        let n = self.particles.len();
         if self.steps > 0 {
             if self
                 .steps
@@ -442,6 +459,8 @@ impl Solver {
         };
         let dt = dt.max(self.params.dt_min);
         let warm = dfsph::warm_scale(self.last_dt, dt);
+        // Escaped particles past `live` take no part in the step.
+        let live = self.particles.live();
         info.dt = dt;
         info.dt_clamped = clamped;
 
@@ -453,10 +472,10 @@ impl Solver {
                 &self.params.dfsph,
                 dt,
                 warm,
-                &self.particles.density,
-                &self.particles.rest_density,
-                &mut self.particles.v,
-                &mut self.particles.kappa_v,
+                &self.particles.density[..live],
+                &self.particles.rest_density[..live],
+                &mut self.particles.v[..live],
+                &mut self.particles.kappa_v[..live],
                 &mut self.scratch,
             );
             self.times.divergence_solve += t.elapsed().as_secs_f64();
@@ -464,14 +483,14 @@ impl Solver {
         }
 
         self.accel.clear();
-        crate::buffer::resize_exact(&mut self.accel, n, self.params.gravity);
+        crate::buffer::resize_exact(&mut self.accel, live, self.params.gravity);
         self.run_stages(Slot::Force, dt, &mut info)?;
         let t_pred = Instant::now();
         {
             let p = &mut self.particles;
             let accel = &self.accel;
             let phase = &p.phase;
-            par::for_each(&mut p.v, |i, v| {
+            par::for_each(&mut p.v[..live], |i, v| {
                 if phase[i] == Phase::Fluid {
                     *v += accel[i] * dt;
                 }
@@ -489,10 +508,10 @@ impl Solver {
                 &self.params.dfsph,
                 dt,
                 warm,
-                &self.particles.density,
-                &self.particles.rest_density,
-                &mut self.particles.v,
-                &mut self.particles.kappa,
+                &self.particles.density[..live],
+                &self.particles.rest_density[..live],
+                &mut self.particles.v[..live],
+                &mut self.particles.kappa[..live],
                 &mut self.scratch,
             );
             let p = &mut self.particles;
@@ -500,7 +519,7 @@ impl Solver {
             // step's pressure is the sum of their stiffnesses.
             let (kappa, kappa_v) = (&p.kappa, &p.kappa_v);
             let (density, rho0) = (&p.density, &p.rest_density);
-            par::for_each(&mut p.pressure, |i, pr| {
+            par::for_each(&mut p.pressure[..live], |i, pr| {
                 *pr = (kappa[i] + kappa_v[i]) * density[i] * density[i] / rho0[i]
             });
         }
@@ -511,7 +530,7 @@ impl Solver {
         {
             let p = &mut self.particles;
             let (v, phase, domain) = (&p.v, &p.phase, &self.domain);
-            par::for_each(&mut p.x, |i, x| {
+            par::for_each(&mut p.x[..live], |i, x| {
                 if phase[i] == Phase::Fluid {
                     *x += v[i] * dt;
                     domain.wrap(x);
@@ -519,7 +538,7 @@ impl Solver {
             });
             // Fluid that left the domain stops there and leaves the simulation: splash
             // flying off at several hundred m/s would otherwise set every later time step.
-            for i in 0..p.len() {
+            for i in 0..live {
                 if p.phase[i] == Phase::Fluid && !self.domain.contains(&p.x[i]) {
                     p.phase[i] = Phase::Escaped;
                     p.v[i] = Vec3::zeros();
@@ -574,6 +593,13 @@ impl Solver {
             return;
         };
         let (x, v) = (p.x[i], p.v[i]);
+        // Parked particles past the search have no lists.
+        let nb = &self.neighbours;
+        let counts = if i < nb.searched() {
+            (nb.fluid.count(i), nb.boundary.count(i))
+        } else {
+            (0, 0)
+        };
         eprintln!(
             "trace step {} t {:e} dt {:e} {what}: id {id} index {i} {:?} x ({:e}, {:e}, {:e}) \
              v ({:e}, {:e}, {:e}) |v| {:e} rho {:e} kappa {:e} kappa_v {:e} alpha {:e} \
@@ -593,8 +619,8 @@ impl Solver {
             p.kappa[i],
             p.kappa_v[i],
             self.scratch.alpha.get(i).copied().unwrap_or(f64::NAN),
-            self.neighbours.fluid.count(i),
-            self.neighbours.boundary.count(i),
+            counts.0,
+            counts.1,
             p.temperature[i],
         );
     }

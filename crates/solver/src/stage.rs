@@ -23,9 +23,11 @@ pub enum Slot {
 
 /// Everything a stage may read, and the fields it may write according to its [`Slot`].
 pub struct StageContext<'a> {
-    /// Dynamic particles. Neighbour lists index into these.
+    /// Dynamic particles. Neighbour lists index into these and cover the first
+    /// [`ParticleSet::live`] of them; stages work on those alone (the rest have escaped).
     pub particles: &'a mut ParticleSet,
-    /// Non-pressure acceleration accumulator [m/s^2] (gravity is already in it).
+    /// Non-pressure acceleration accumulator [m/s^2] (gravity is already in it), one per
+    /// live particle.
     pub accel: &'a mut [Vec3],
     /// Static boundary particles.
     pub boundary: &'a BoundarySet,

@@ -54,6 +54,12 @@ pub struct ParticleSet {
     pub enthalpy: Vec<f64>,
     /// Temperature [K], T(enthalpy) after every heat step (300 K when no heat model runs).
     pub temperature: Vec<f64>,
+    /// How many trailing particles are escaped and parked out of every model (see
+    /// [`ParticleSet::live`]). 0 (nothing known) whenever the order changes or particles are
+    /// added; the solver sets it after reordering, which moves escaped particles last. Not
+    /// saved: a restored set starts with every particle live.
+    #[serde(skip)]
+    parked: usize,
 }
 
 impl ParticleSet {
@@ -65,6 +71,26 @@ impl ParticleSet {
     /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
+    }
+
+    /// The particles the models work on: every particle from this index on has escaped
+    /// (late in the coarse build-up, 104,177 of 223,040), and the solver's and stages'
+    /// per-particle buffers, lists and loops stop here. Particles below it may be escaped
+    /// too (parked, as they left during a step); they are moved past it by the next reorder.
+    #[inline]
+    pub fn live(&self) -> usize {
+        self.len() - self.parked
+    }
+
+    /// Marks the trailing run of escaped particles as out of every model (after a reorder
+    /// that put them last).
+    pub fn park_escaped_tail(&mut self) {
+        self.parked = self
+            .phase
+            .iter()
+            .rev()
+            .take_while(|&&ph| ph == Phase::Escaped)
+            .count();
     }
 
     /// Reserves room for exactly `extra` more particles in every field (adding a droplet
@@ -100,6 +126,8 @@ impl ParticleSet {
         material: u16,
     ) {
         let id = self.len() as u32;
+        // Appended after any parked tail: that tail is no longer the last particles.
+        self.parked = 0;
         self.x.push(x);
         self.v.push(v);
         self.mass.push(rest_volume * rest_density);
@@ -120,6 +148,7 @@ impl ParticleSet {
     /// `scratch` is reused between calls to avoid allocation.
     pub fn permute(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         debug_assert_eq!(perm.len(), self.len());
+        self.parked = 0;
         permute_vec(&mut self.x, perm, &mut scratch.v3);
         permute_vec(&mut self.v, perm, &mut scratch.v3);
         permute_vec(&mut self.mass, perm, &mut scratch.f);

@@ -55,6 +55,18 @@ fn particles_leaving_the_domain_escape_and_stop() {
         solver.particles.x[j], x,
         "an escaped particle never moves again"
     );
+    // Past the first reordering (every 16 steps) it is last, out of the live particles the
+    // lists and every per-particle buffer cover.
+    let n = solver.particles.len();
+    assert_eq!(solver.particles.live(), n);
+    for _ in 0..11 {
+        solver.step().unwrap();
+    }
+    let p = &solver.particles;
+    assert_eq!(p.phase[n - 1], Phase::Escaped);
+    assert_eq!(p.live(), n - 1);
+    assert_eq!(solver.neighbours().searched(), n - 1);
+    assert_eq!(solver.neighbours().kernel_sum.len(), n - 1);
 }
 
 /// An escaped particle parked right beside a blob is no obstacle: the blob's densities and
@@ -107,14 +119,16 @@ fn escaped_particles_are_out_of_every_model() {
             .unwrap()
     };
     let blob = alone.particles.len();
+    // Bitwise: the parked particle is past the live particles, so the blob's lists, sums and
+    // reductions are those of the blob alone, chunk for chunk.
+    assert_eq!(beside.particles.live(), blob);
     for id in 0..blob as u32 {
         let (a, b) = (by_id(&alone, id), by_id(&beside, id));
         let (pa, pb) = (&alone.particles, &beside.particles);
-        assert!(
-            (pa.density[a] - pb.density[b]).abs() <= 1e-12 * pa.density[a],
-            "density of {id}"
-        );
-        assert!((pa.v[a] - pb.v[b]).norm() <= 1e-12, "velocity of {id}");
+        assert_eq!(a, b, "index of {id}");
+        assert_eq!(pa.density[a], pb.density[b], "density of {id}");
+        assert_eq!(pa.v[a], pb.v[b], "velocity of {id}");
+        assert_eq!(pa.x[a], pb.x[b], "position of {id}");
     }
     let k = by_id(&beside, blob as u32);
     let pb = &beside.particles;

@@ -42,7 +42,8 @@ impl Stage for Xsph {
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &*ctx.particles;
         let c = self.coefficient;
-        crate::buffer::resize_exact(&mut self.dv, p.len(), Vec3::zeros());
+        let live = p.live();
+        crate::buffer::resize_exact(&mut self.dv, live, Vec3::zeros());
         par::for_each(&mut self.dv, |i, dv| {
             *dv = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {
@@ -60,7 +61,7 @@ impl Stage for Xsph {
             *dv *= c;
         });
         let dv = &self.dv;
-        par::for_each(&mut ctx.particles.v, |i, v| *v += dv[i]);
+        par::for_each(&mut ctx.particles.v[..live], |i, v| *v += dv[i]);
         Ok(StageReport::default())
     }
 }

@@ -63,6 +63,12 @@ pub struct Neighbours {
 }
 
 impl Neighbours {
+    /// How many particles the last search covered (the lists' and sums' length: the live
+    /// particles, [`crate::state::ParticleSet::live`]).
+    pub fn searched(&self) -> usize {
+        self.kernel_sum.len()
+    }
+
     /// The grid of the dynamic particles (valid after [`Neighbours::search`]).
     pub fn grid(&self) -> &CellGrid {
         &self.grid

@@ -58,7 +58,7 @@ impl Solver {
         let order = match &self.pending_order {
             Some(o) => o.clone(),
             None if !self.grown && self.neighbours.grid().cells() > 0 => {
-                self.neighbours.grid().z_order().collect()
+                self.search_order().collect()
             }
             None => Vec::new(),
         };

@@ -238,7 +238,8 @@ impl Stage for Brookshaw1985 {
                 g.mirror_factor(&domain.delta(x, &bx[k]), half_spacing)
             })
         };
-        let n = p.len();
+        // The live particles (escaped ones past them take no part).
+        let n = p.live();
         let nbnd = ctx.boundary.len();
         crate::buffer::resize_exact(&mut self.rate, n, [0.0; 3]);
         crate::buffer::resize_exact(&mut self.lambda, n, 0.0);
@@ -446,11 +447,11 @@ impl Stage for Brookshaw1985 {
             {
                 let rate = &self.rate;
                 let (mass, mat) = (&p.mass, &p.material);
-                par::for_each(&mut p.enthalpy, |i, e| {
+                par::for_each(&mut p.enthalpy[..n], |i, e| {
                     *e += (rate[i][0] * h + rate[i][2] * h) / mass[i];
                 });
                 let e = &p.enthalpy;
-                par::for_each(&mut p.temperature, |i, t| {
+                par::for_each(&mut p.temperature[..n], |i, t| {
                     *t = mats[mat[i] as usize].temperature.eval(e[i]);
                 });
             }

@@ -44,7 +44,8 @@ impl Stage for Darcy {
         let (t, mat, phase) = (&p.temperature, &p.material, &p.phase);
         let zones = &self.zones;
         let dt = ctx.dt;
-        par::for_each(&mut p.v, |i, v| {
+        let live = p.live();
+        par::for_each(&mut p.v[..live], |i, v| {
             if phase[i] != Phase::Fluid {
                 return;
             }

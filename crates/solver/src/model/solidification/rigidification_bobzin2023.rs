@@ -103,7 +103,7 @@ impl RigidContacts {
             crate::buffer::resize_exact(&mut self.rigid, ids, Vec::new());
             crate::buffer::resize_exact(&mut self.boundary, ids, Vec::new());
         }
-        let new: Vec<usize> = (0..p.len())
+        let new: Vec<usize> = (0..p.live())
             .filter(|&i| {
                 p.phase[i] == Phase::Fluid
                     && solidus

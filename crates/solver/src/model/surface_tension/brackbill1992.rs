@@ -140,12 +140,12 @@ impl Stage for Brackbill1992 {
         // The raw colour gradient g_i = sum_j V_j grad W_ij (both lists, rest volumes) is
         // the volume gradient the DFSPH factor pass summed for these lists.
         let (raw, k) = (&nb.volume_gradient, ctx.kernel);
-        crate::buffer::resize_exact(&mut self.above, p.len(), false);
+        crate::buffer::resize_exact(&mut self.above, p.live(), false);
         par::for_each(&mut self.above, |i, a| {
             *a = p.phase[i] == Phase::Fluid && raw[i].norm() * h > NORMAL_THRESHOLD
         });
         let above = &self.above;
-        crate::buffer::resize_exact(&mut self.m, p.len(), Vec3::zeros());
+        crate::buffer::resize_exact(&mut self.m, p.live(), Vec3::zeros());
         par::for_each(&mut self.m, |i, m| {
             *m = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {

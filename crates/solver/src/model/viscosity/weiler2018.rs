@@ -112,7 +112,8 @@ impl Stage for Weiler2018 {
 
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &*ctx.particles;
-        let n = p.len();
+        // The live particles (escaped ones past them take no part).
+        let n = p.live();
         let (k, dom, dt) = (ctx.kernel, ctx.domain, ctx.dt);
         let eps = 0.01 * k.support_radius().powi(2);
         // One system row per fluid particle, in index order.
@@ -377,7 +378,7 @@ impl Stage for Weiler2018 {
         };
         self.last = info;
         let (x, row_of) = (&self.x, &self.row_of);
-        par::for_each(&mut ctx.particles.v, |i, vi| {
+        par::for_each(&mut ctx.particles.v[..n], |i, vi| {
             if let Some(&a) = x.get(row_of[i] as usize) {
                 *vi = a;
             }
