@@ -336,8 +336,7 @@ impl Solver {
             .permute(&self.perm, &mut self.permute_scratch);
         self.particles.park_escaped_tail();
         let live = self.particles.live();
-        self.neighbours
-            .permute_rigid_shares(&self.perm[..live], self.permute_scratch.reals());
+        self.neighbours.permute_rigid_shares(&self.perm[..live]);
     }
 
     /// Neighbour search, densities and DFSPH factors for the current positions.

@@ -188,13 +188,6 @@ pub struct PermuteScratch {
     phase: Vec<Phase>,
 }
 
-impl PermuteScratch {
-    /// The real-valued buffer, for other per-particle data permuted alongside.
-    pub fn reals(&mut self) -> &mut Vec<f64> {
-        &mut self.f
-    }
-}
-
 fn permute_vec<T: Copy>(data: &mut Vec<T>, perm: &[u32], tmp: &mut Vec<T>) {
     tmp.clear();
     crate::buffer::reserve_for(tmp, perm.len());

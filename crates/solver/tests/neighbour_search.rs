@@ -640,8 +640,7 @@ proptest! {
         phase2.resize(n + added, Phase::Fluid);
         w2.resize(n + added, 1.25);
         id2.extend(n as u32..(n + added) as u32);
-        let mut scratch = Vec::new();
-        cached.permute_rigid_shares(&perm, &mut scratch);
+        cached.permute_rigid_shares(&perm);
         pool(1).install(|| cached.search(&spec, &domain, &kernel, &x2, &phase2, &id2, &w2, &bw, &bgrid));
         let mut fresh = Neighbours::default();
         pool(2).install(|| fresh.search(&spec, &domain, &kernel, &x2, &phase2, &id2, &w2, &bw, &bgrid));

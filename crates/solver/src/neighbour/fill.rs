@@ -81,11 +81,16 @@ impl Fill<'_> {
         let (x, phase, other, h2) = (self.x, self.phase, self.other, self.h2);
         let keep_w = self.dynamic;
         let out = o.lists;
-        // Reserve last step's size plus 10 % so that the lists do not double.
+        // Reserve last step's size plus 10 % so that the lists do not double; release what
+        // is more than twice that (a chunk of the Z-order whose fluid froze lists a rigid
+        // particle's fluid partners alone, a tenth of its fluid lists).
         let (len, cap) = (out.index.len(), out.index.capacity());
         out.clear();
-        if cap < len + len / 10 {
-            out.reserve_exact(len + len / 10, keep_w);
+        let want = len + len / 10;
+        if cap < want {
+            out.reserve_exact(want, keep_w);
+        } else if cap > 2 * want + crate::buffer::SHRINK_FLOOR {
+            out.shrink_to(want);
         }
         let skip = |i: usize| if self.dynamic { i as u32 } else { u32::MAX };
         let pd = self.domain.any_periodic().then_some(self.domain);

@@ -37,6 +37,13 @@ impl ChunkLists {
         }
     }
 
+    /// Releases capacity beyond `n` pairs.
+    pub fn shrink_to(&mut self, n: usize) {
+        self.index.shrink_to(n);
+        self.grad_factor.shrink_to(n);
+        self.kernel.shrink_to(n);
+    }
+
     /// Closes the current particle's run.
     #[inline]
     pub fn finish_particle(&mut self) {

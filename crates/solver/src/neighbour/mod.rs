@@ -53,6 +53,9 @@ pub struct Neighbours {
     /// many steps equals one recomputed after a restore, bitwise); NaN where not known.
     /// Static until a partner freezes.
     rigid_share: [Vec<f64>; 2],
+    /// Reordering buffer for the shares (their own: a buffer shared with the particles'
+    /// reordering, sized to every particle, would be shrunk and regrown each step).
+    share_scratch: Vec<f64>,
     /// Per cell of `grid`: whether it holds a rigid particle whose share is not known (the
     /// shares of the rigid particles around it are recomputed).
     dirty: Vec<bool>,
@@ -183,11 +186,12 @@ impl Neighbours {
 
     /// Reorders the cached rigid shares with the particles (new index k: old particle
     /// `perm[k]`; particles beyond the cache's end are new, their shares unknown).
-    pub fn permute_rigid_shares(&mut self, perm: &[u32], scratch: &mut Vec<f64>) {
+    pub fn permute_rigid_shares(&mut self, perm: &[u32]) {
         if !self.any_rigid {
             // All unknown: nothing to move.
             return;
         }
+        let scratch = &mut self.share_scratch;
         for share in &mut self.rigid_share {
             scratch.clear();
             crate::buffer::reserve_for(scratch, perm.len());
@@ -219,7 +223,9 @@ impl Neighbours {
             + self.boundary.heap_bytes()
             + self.grid.heap_bytes()
             + (self.kernel_sum.capacity() + self.gradient_trace.capacity()) * 8
-            + self.rigid_share.iter().map(Vec::capacity).sum::<usize>() * 8
+            + (self.rigid_share.iter().map(Vec::capacity).sum::<usize>()
+                + self.share_scratch.capacity())
+                * 8
             + self.dirty.capacity()
             + self.volume_gradient.capacity() * 24
     }
