@@ -131,10 +131,14 @@ fn frozen_lattice_conducts_like_the_fluid_one() {
     }
     let after = run(&frozen, &mut stage, dt, 1);
     let frozen_rate = mode_rate(&after[0], &after[1], dt);
-    // dT_i = V_i V_j ... / m_i: V^2 / m either way, V = m / rho for fluid particles.
+    // dT_i = V_i V_j ... / m_i: V^2 / m either way, V = m / rho for fluid particles. The
+    // rigid contacts keep gf in single precision (6e-8 per pair, the same on both sides);
+    // the long wave's pair differences cancel to a thousandth of their size, so the rate
+    // moves by 5.5e-5 (within 1e-9 with gf in double precision): 1e-4 still fails a lost
+    // partner or a doubled one by orders of magnitude.
     let want = fluid_rate / (volume_ratio * volume_ratio);
     assert!(
-        (frozen_rate / want - 1.0).abs() < 1e-9,
+        (frozen_rate / want - 1.0).abs() < 1e-4,
         "frozen lattice decays at {frozen_rate}, the fluid one at {fluid_rate} (volume ratio {volume_ratio})"
     );
 }

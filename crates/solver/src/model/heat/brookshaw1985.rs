@@ -83,15 +83,14 @@ fn visit(
         }
     } else {
         let id = p.id[i] as usize;
-        if let Some(list) = contacts.rigid.get(id) {
-            for c in list {
-                f(Partner::Dynamic(index_of[c.j as usize] as usize, c.gf));
-            }
+        for c in contacts.rigid_of(id) {
+            f(Partner::Dynamic(
+                index_of[c.j as usize] as usize,
+                c.gf as f64,
+            ));
         }
-        if let Some(list) = contacts.boundary.get(id) {
-            for c in list {
-                f(Partner::Boundary(c.j as usize, c.gf));
-            }
+        for c in contacts.boundary_of(id) {
+            f(Partner::Boundary(c.j as usize, c.gf as f64));
         }
     }
 }

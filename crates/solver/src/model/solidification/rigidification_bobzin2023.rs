@@ -15,48 +15,93 @@ use crate::stage::StateValue;
 use crate::state::{ParticleSet, Phase};
 
 /// One static partner: its id (rigid partners) or boundary index, and the pair's gradient
-/// factor (dW/dr)/r [m^-5]. Packed to 12 B (a (u32, f64) tuple pads to 16 B): the build-up
-/// holds millions of them.
+/// factor (dW/dr)/r [m^-5] stored in single precision (8 B a contact instead of 12: the
+/// coarse build-up holds 3 million of them). Both sides of a pair store the same rounded
+/// value, so the conduction over them stays antisymmetric and the enthalpy exact; the
+/// rounding (6e-8 relative) is far below any conduction test's tolerance.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, packed(4))]
 pub struct Contact {
     /// Partner id (rigid lists) or boundary index (boundary lists).
     pub j: u32,
     /// Gradient factor (dW/dr)/r [m^-5].
-    pub gf: f64,
+    pub gf: f32,
 }
 
-/// Static partners of rigid particles, by particle id.
+/// Static partners of rigid particles, by particle id. Only rigid particles hold lists
+/// (through `slot`): most ids late in a build-up are escaped or still fluid.
 #[derive(Clone, Debug, Default)]
 pub struct RigidContacts {
-    /// Rigid partners of each rigid particle.
-    pub rigid: Vec<Vec<Contact>>,
-    /// Boundary partners of each rigid particle.
-    pub boundary: Vec<Vec<Contact>>,
+    /// Per particle id: its place in `rigid` and `boundary` (u32::MAX: none yet).
+    slot: Vec<u32>,
+    /// Rigid partners, per slot.
+    rigid: Vec<Vec<Contact>>,
+    /// Boundary partners, per slot.
+    boundary: Vec<Vec<Contact>>,
 }
 
 /// A rigid list gains one entry per partner that freezes later: it grows by this many
 /// entries at a time rather than doubling.
 const LIST_GROWTH: usize = 8;
 
+const NO_SLOT: u32 = u32::MAX;
+
 impl RigidContacts {
+    /// The rigid partners of particle `id` (empty if it is not rigid).
+    #[inline]
+    pub fn rigid_of(&self, id: usize) -> &[Contact] {
+        self.lists_of(id).map_or(&[], |s| &self.rigid[s])
+    }
+
+    /// The boundary partners of particle `id` (empty if it is not rigid).
+    #[inline]
+    pub fn boundary_of(&self, id: usize) -> &[Contact] {
+        self.lists_of(id).map_or(&[], |s| &self.boundary[s])
+    }
+
+    #[inline]
+    fn lists_of(&self, id: usize) -> Option<usize> {
+        match self.slot.get(id) {
+            Some(&s) if s != NO_SLOT => Some(s as usize),
+            _ => None,
+        }
+    }
+
+    /// The slot of `id`, opened if it has none.
+    fn slot_mut(&mut self, id: usize) -> usize {
+        if self.slot.len() <= id {
+            crate::buffer::resize_exact(&mut self.slot, id + 1, NO_SLOT);
+        }
+        if self.slot[id] == NO_SLOT {
+            self.slot[id] = self.rigid.len() as u32;
+            self.rigid.push(Vec::new());
+            self.boundary.push(Vec::new());
+        }
+        self.slot[id] as usize
+    }
+
     /// Visits the partner lists as checkpoint state (streamed, not copied: a copy beside
     /// the lists was the coarse build-up's peak): the number of ids, then per id the rigid
     /// then the boundary list as a length and (partner, gf) pairs.
     pub fn visit(&self, visit: &mut dyn FnMut(StateValue)) {
-        visit(StateValue::Integer(self.rigid.len() as u32));
-        for lists in [&self.rigid, &self.boundary] {
-            for list in lists {
+        visit(StateValue::Integer(self.slot.len() as u32));
+        for boundary in [false, true] {
+            for id in 0..self.slot.len() {
+                let list = if boundary {
+                    self.boundary_of(id)
+                } else {
+                    self.rigid_of(id)
+                };
                 visit(StateValue::Integer(list.len() as u32));
                 for c in list {
                     visit(StateValue::Integer(c.j));
-                    visit(StateValue::Real(c.gf));
+                    visit(StateValue::Real(c.gf as f64));
                 }
             }
         }
     }
 
-    /// Reads what [`RigidContacts::visit`] visited, as saved, from `u[*ku..]` and `f[*kf..]`.
+    /// Reads what [`RigidContacts::visit`] visited, as saved, from `u[*ku..]` and `f[*kf..]`
+    /// (gradient factors saved in double precision by earlier versions are rounded).
     pub fn load(u: &[u32], f: &[f64], ku: &mut usize, kf: &mut usize) -> Result<Self, String> {
         let mut next_u = || {
             let v = u
@@ -67,24 +112,30 @@ impl RigidContacts {
             v
         };
         let ids = next_u()? as usize;
+        if ids > u.len() {
+            return Err("rigid contacts: more ids than saved integers".into());
+        }
         let mut out = Self::default();
-        for side in 0..2 {
-            let mut lists = Vec::with_capacity(ids.min(u.len()));
-            for _ in 0..ids {
+        crate::buffer::resize_exact(&mut out.slot, ids, NO_SLOT);
+        for boundary in [false, true] {
+            for id in 0..ids {
                 let len = next_u()? as usize;
+                if len == 0 {
+                    continue;
+                }
                 let mut list = Vec::with_capacity(len.min(u.len()));
                 for _ in 0..len {
                     let j = next_u()?;
-                    let gf = *f.get(*kf).ok_or("rigid contacts: reals end early")?;
+                    let gf = *f.get(*kf).ok_or("rigid contacts: reals end early")? as f32;
                     *kf += 1;
                     list.push(Contact { j, gf });
                 }
-                lists.push(list);
-            }
-            if side == 0 {
-                out.rigid = lists;
-            } else {
-                out.boundary = lists;
+                let s = out.slot_mut(id);
+                if boundary {
+                    out.boundary[s] = list;
+                } else {
+                    out.rigid[s] = list;
+                }
             }
         }
         Ok(out)
@@ -98,11 +149,6 @@ impl RigidContacts {
         nb: &Neighbours,
         solidus: &[Option<f64>],
     ) -> usize {
-        let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
-        if self.rigid.len() < ids {
-            crate::buffer::resize_exact(&mut self.rigid, ids, Vec::new());
-            crate::buffer::resize_exact(&mut self.boundary, ids, Vec::new());
-        }
         let new: Vec<usize> = (0..p.live())
             .filter(|&i| {
                 p.phase[i] == Phase::Fluid
@@ -115,30 +161,45 @@ impl RigidContacts {
             .collect();
         for &i in &new {
             let id = p.id[i] as usize;
+            let me_slot = self.slot_mut(id);
             let (js, gs) = nb.fluid.of(i);
             for (&j, &gf) in js.iter().zip(gs) {
                 let j = j as usize;
                 let jd = p.id[j] as usize;
+                let gf = gf as f32;
                 let (me, other) = (Contact { j: jd as u32, gf }, Contact { j: id as u32, gf });
                 if p.phase[j] == Phase::Rigid {
                     // An old rigid partner lists only fluid neighbours: record both sides.
-                    crate::buffer::push_growing_by(&mut self.rigid[id], me, LIST_GROWTH);
-                    crate::buffer::push_growing_by(&mut self.rigid[jd], other, LIST_GROWTH);
+                    crate::buffer::push_growing_by(&mut self.rigid[me_slot], me, LIST_GROWTH);
+                    let js = self.slot_mut(jd);
+                    crate::buffer::push_growing_by(&mut self.rigid[js], other, LIST_GROWTH);
                 } else if p.temperature[j] < solidus_of(p, solidus, j) {
                     // Freezing in this step too: its own list records the other side.
-                    crate::buffer::push_growing_by(&mut self.rigid[id], me, LIST_GROWTH);
+                    crate::buffer::push_growing_by(&mut self.rigid[me_slot], me, LIST_GROWTH);
                 }
             }
             let (ks, gs) = nb.boundary.of(i);
-            let list = &mut self.boundary[id];
+            let list = &mut self.boundary[me_slot];
             list.reserve_exact(ks.len());
-            list.extend(ks.iter().zip(gs).map(|(&k, &gf)| Contact { j: k, gf }));
+            list.extend(ks.iter().zip(gs).map(|(&k, &gf)| Contact {
+                j: k,
+                gf: gf as f32,
+            }));
         }
         for &i in &new {
             p.phase[i] = Phase::Rigid;
             p.v[i] = crate::Vec3::zeros();
         }
         new.len()
+    }
+
+    /// Bytes held (lists, their headers and the slot map).
+    pub fn heap_bytes(&self) -> usize {
+        let lists = |l: &Vec<Vec<Contact>>| {
+            l.capacity() * std::mem::size_of::<Vec<Contact>>()
+                + l.iter().map(|v| v.capacity() * 8).sum::<usize>()
+        };
+        self.slot.capacity() * 4 + lists(&self.rigid) + lists(&self.boundary)
     }
 }
 
@@ -155,22 +216,34 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_contact_takes_12_bytes_and_lists_round_trip() {
-        assert_eq!(std::mem::size_of::<Contact>(), 12);
+    fn a_contact_takes_8_bytes_and_lists_round_trip() {
+        assert_eq!(std::mem::size_of::<Contact>(), 8);
         let c = |j, gf| Contact { j, gf };
-        let contacts = RigidContacts {
-            rigid: vec![vec![c(1, -2.5e20)], vec![], vec![c(0, 1.0), c(7, f64::MIN)]],
-            boundary: vec![vec![], vec![c(3, -0.5)], vec![]],
-        };
+        let mut contacts = RigidContacts::default();
+        for (id, rigid, boundary) in [
+            (0, vec![c(1, -2.5e20)], vec![]),
+            (1, vec![], vec![c(3, -0.5)]),
+            (2, vec![c(0, 1.0), c(7, f32::MIN)], vec![]),
+        ] {
+            let s = contacts.slot_mut(id);
+            contacts.rigid[s] = rigid;
+            contacts.boundary[s] = boundary;
+        }
         let mut state = crate::stage::StageState::default();
         contacts.visit(&mut |v| state.push(v));
         assert_eq!((state.u.len(), state.f.len()), (11, 4));
         let (mut ku, mut kf) = (0, 0);
         let back = RigidContacts::load(&state.u, &state.f, &mut ku, &mut kf).unwrap();
         assert_eq!((ku, kf), (state.u.len(), state.f.len()));
-        assert_eq!(
-            (back.rigid, back.boundary),
-            (contacts.rigid, contacts.boundary)
-        );
+        for id in 0..4 {
+            assert_eq!(back.rigid_of(id), contacts.rigid_of(id), "rigid of {id}");
+            assert_eq!(
+                back.boundary_of(id),
+                contacts.boundary_of(id),
+                "boundary of {id}"
+            );
+        }
+        assert_eq!(back.rigid_of(2)[1].gf, f32::MIN);
+        assert!(back.rigid_of(9).is_empty() && back.boundary_of(9).is_empty());
     }
 }
