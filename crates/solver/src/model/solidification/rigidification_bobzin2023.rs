@@ -69,7 +69,9 @@ impl RigidContacts {
     /// The slot of `id`, opened if it has none.
     fn slot_mut(&mut self, id: usize) -> usize {
         if self.slot.len() <= id {
-            crate::buffer::resize_exact(&mut self.slot, id + 1, NO_SLOT);
+            // Amortised growth: ids freeze in no order, and exact growth reallocated the
+            // map at every new highest id.
+            self.slot.resize(id + 1, NO_SLOT);
         }
         if self.slot[id] == NO_SLOT {
             self.slot[id] = self.rigid.len() as u32;
