@@ -16,9 +16,10 @@ use crate::state::{ParticleSet, Phase};
 
 /// One static partner: its id (rigid partners) or boundary index, and the pair's gradient
 /// factor (dW/dr)/r [m^-5] stored in single precision (8 B a contact instead of 12: the
-/// coarse build-up holds 3 million of them). Both sides of a pair store the same rounded
-/// value, so the conduction over them stays antisymmetric and the enthalpy exact; the
-/// rounding (6e-8 relative) is far below any conduction test's tolerance.
+/// coarse build-up holds millions of them). Both sides of a pair store the same rounded
+/// value, so the conduction over them stays antisymmetric and the enthalpy exact. The
+/// rounding is 6e-8 per pair; a long wave's pair differences nearly cancel, and its decay
+/// rate moves by 5.5e-5 (test `frozen_lattice_conducts_like_the_fluid_one`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
     /// Partner id (rigid lists) or boundary index (boundary lists).
@@ -193,15 +194,6 @@ impl RigidContacts {
             p.v[i] = crate::Vec3::zeros();
         }
         new.len()
-    }
-
-    /// Bytes held (lists, their headers and the slot map).
-    pub fn heap_bytes(&self) -> usize {
-        let lists = |l: &Vec<Vec<Contact>>| {
-            l.capacity() * std::mem::size_of::<Vec<Contact>>()
-                + l.iter().map(|v| v.capacity() * 8).sum::<usize>()
-        };
-        self.slot.capacity() * 4 + lists(&self.rigid) + lists(&self.boundary)
     }
 }
 
