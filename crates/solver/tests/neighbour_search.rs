@@ -816,3 +816,81 @@ proptest! {
         }
     }
 }
+
+/// A frozen slab with a small fluid blob on it, and particles frozen since the last
+/// search: the second search skips the rigid cells far from fluid and from the new rigid
+/// particles (`skipped_far_rigid`), and its lists, sums and traces equal bitwise those of a
+/// fresh search, which looks every cell up; the lists match the oracle.
+#[test]
+fn rigid_cells_far_from_fluid_are_skipped_exactly() {
+    let (h, s) = (0.1, 0.05);
+    let domain = Domain {
+        min: Vec3::new(-0.5, -0.5, -0.5),
+        max: Vec3::new(2.5, 2.5, 1.0),
+        periodic: [false; 3],
+    };
+    let mut x = splat_solver::sampling::block(Vec3::zeros(), Vec3::new(2.0, 2.0, 0.2), s);
+    let slab = x.len();
+    // The blob above one corner of the slab.
+    x.extend(splat_solver::sampling::block(
+        Vec3::new(0.1, 0.1, 0.2),
+        Vec3::new(0.4, 0.4, 0.5),
+        s,
+    ));
+    let n = x.len();
+    // One slab particle is fluid at first: it freezes later, far from the blob.
+    let middle = |x: &Vec3| (x - Vec3::new(1.025, 1.025, 0.125)).norm() < 1e-9;
+    let mut phase: Vec<Phase> = (0..n)
+        .map(|i| {
+            if i < slab && !middle(&x[i]) {
+                Phase::Rigid
+            } else {
+                Phase::Fluid
+            }
+        })
+        .collect();
+    let bx = splat_solver::sampling::block(Vec3::new(0.0, 0.0, -0.2), Vec3::new(2.0, 2.0, 0.0), s);
+    let kernel = Kernel::new(KernelKind::CubicSpline, h);
+    let spec = GridSpec::new(&domain, h).unwrap();
+    let mut bgrid = CellGrid::default();
+    bgrid.build(&spec, &bx);
+    bgrid.build_near_map();
+    let (w, bw) = (vec![1.0; n], vec![1.0; bx.len()]);
+    let search = |nb: &mut Neighbours, phase: &[Phase]| {
+        nb.search(&spec, &domain, &kernel, &x, phase, &ids(n), &w, &bw, &bgrid)
+    };
+    let mut cached = Neighbours::default();
+    search(&mut cached, &phase);
+    assert!(
+        !cached.skipped_far_rigid(),
+        "every share unknown: every cell marks"
+    );
+    // Freeze the blob's top layer (its cells keep fluid) and the slab's middle particle;
+    // the slab's top layer gathers its fluid partners from cells not DIRTY.
+    for (i, ph) in phase.iter_mut().enumerate() {
+        if (i >= slab && x[i].z > 0.45) || middle(&x[i]) {
+            *ph = Phase::Rigid;
+        }
+    }
+    let frozen = phase.iter().filter(|&&p| p == Phase::Rigid).count() - slab;
+    assert_eq!(
+        frozen, 36,
+        "the blob's top layer, and the slab's middle particle again"
+    );
+    search(&mut cached, &phase);
+    assert!(cached.skipped_far_rigid());
+    let mut fresh = Neighbours::default();
+    search(&mut fresh, &phase);
+    assert!(!fresh.skipped_far_rigid());
+    assert_identical(&cached, &fresh, n).unwrap();
+    check_against_brute_force(
+        &cached,
+        &domain,
+        &kernel,
+        &x,
+        &phase,
+        &bx,
+        Exactness::ButEdgePairs,
+    )
+    .unwrap();
+}

@@ -7,7 +7,8 @@
 
 use super::ChunkLists;
 use super::candidates::{CANDIDATES, Candidates};
-use super::grid::{CellGrid, GridSpec};
+use super::cell_flags::{DIRTY, FLUID, NEAR_DIRTY, NEAR_FLUID};
+use super::grid::{CellGrid, GridSpec, near_key_edge};
 use crate::Vec3;
 use crate::domain::Domain;
 use crate::kernel::Kernel;
@@ -27,8 +28,9 @@ pub(super) struct Fill<'a> {
     pub grid: &'a CellGrid,
     pub other: &'a CellGrid,
     pub wt: &'a [f64],
-    /// Cells of `grid` around which rigid shares are recomputed, and whether there are any.
-    pub dirty: &'a [bool],
+    /// Per cell of `grid`, where any particle is rigid: the `cell_flags` bits (empty
+    /// otherwise); whether any cell is DIRTY.
+    pub flags: &'a [u8],
     pub any_dirty: bool,
     /// The dynamic lists (against `grid` itself: self skipped, rigid particles listed, W
     /// kept); else the boundary lists.
@@ -116,6 +118,15 @@ impl Fill<'_> {
                         gathered = [false; 3];
                         let coord = self.grid.cell_coord(cell);
                         near = other.may_neighbour(coord);
+                        // A cell of rigid particles with no fluid and no dirty cell near it
+                        // has nothing to gather (see `cell_flags`).
+                        if RIGID
+                            && self.dynamic
+                            && self.flags[cell as usize] & (NEAR_FLUID | NEAR_DIRTY) == 0
+                            && !near_key_edge(coord)
+                        {
+                            (near, dirty_run) = (false, false);
+                        }
                         if near {
                             row = match &last_row {
                                 Some((pc, prow)) => {
@@ -128,7 +139,9 @@ impl Fill<'_> {
                             dirty_run = RIGID
                                 && self.dynamic
                                 && self.any_dirty
-                                && row.iter().any(|&r| r != u32::MAX && self.dirty[r as usize]);
+                                && row
+                                    .iter()
+                                    .any(|&r| r != u32::MAX && self.flags[r as usize] & DIRTY != 0);
                         }
                     }
                     // Fluid particles scan every point; rigid ones (dynamic lists only) the
@@ -144,7 +157,16 @@ impl Fill<'_> {
                             } else {
                                 let want = [Phase::Fluid, Phase::Fluid, Phase::Rigid][set];
                                 let keep = |j: u32| phase[j as usize] == want;
-                                cand.gather(other, &row, wt, bbox, h2, keep);
+                                // The fluid points: only from cells that hold fluid.
+                                let mut fluid_row = row;
+                                if set == 1 {
+                                    for r in &mut fluid_row {
+                                        if *r != u32::MAX && self.flags[*r as usize] & FLUID == 0 {
+                                            *r = u32::MAX;
+                                        }
+                                    }
+                                }
+                                cand.gather(other, &fluid_row, wt, bbox, h2, keep);
                             }
                         }
                     };

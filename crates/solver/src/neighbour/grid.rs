@@ -368,14 +368,10 @@ impl CellGrid {
             coord[1] - prev_coord[1],
             coord[2] - prev_coord[2],
         ];
-        let near_clamp = |c: &[i64; 3]| {
-            c.iter()
-                .any(|&v| v + OFFSET <= 1 || v + OFFSET >= MAX_COORD - 1)
-        };
         if d.iter().any(|&v| v.abs() > 2)
             || self.cell_key.is_empty()
-            || near_clamp(&coord)
-            || near_clamp(&prev_coord)
+            || near_key_edge(coord)
+            || near_key_edge(prev_coord)
         {
             return self.neighbour_row(spec, coord);
         }
@@ -419,6 +415,14 @@ impl CellGrid {
             + self.table.capacity() * 16
             + self.near.as_ref().map_or(0, |m| m.bits.capacity() * 8)
     }
+}
+
+/// Whether cell coordinates are within two cells of the key range's edge, where cells beyond
+/// it clamp onto each other (the neighbour relation is then not symmetric).
+#[inline]
+pub(super) fn near_key_edge(c: [i64; 3]) -> bool {
+    c.iter()
+        .any(|&v| v + OFFSET <= 1 || v + OFFSET >= MAX_COORD - 1)
 }
 
 #[inline(always)]

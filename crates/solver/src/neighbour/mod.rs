@@ -4,7 +4,9 @@
 //! only queried from the cells that hold dynamic particles. Rigid particles list only their
 //! fluid partners (they are static among themselves) and scan only the fluid points around
 //! them: their rigid partners' share of the kernel sums is cached between searches and
-//! recomputed only around particles that froze since the last one. Escaped particles are parked: never
+//! recomputed only around particles that froze since the last one; cells of rigid particles
+//! with neither fluid nor a newly frozen particle near them are skipped whole (no row
+//! lookup, no gather), where they outnumber the cells that mark. Escaped particles are parked: never
 //! searched, never found. Dynamic particles are reordered along the Z-order curve of their
 //! cells for memory locality (parked ones last).
 
@@ -56,13 +58,16 @@ pub struct Neighbours {
     /// Reordering buffer for the shares (their own: a buffer shared with the particles'
     /// reordering, sized to every particle, would be shrunk and regrown each step).
     share_scratch: Vec<f64>,
-    /// Per cell of `grid`: whether it holds a rigid particle whose share is not known (the
-    /// shares of the rigid particles around it are recomputed).
-    dirty: Vec<bool>,
+    /// Per cell of `grid`, when any particle is rigid: [`cell_flags`] bits (whether it holds
+    /// a rigid particle whose share is not known, whose neighbours recompute theirs; whether
+    /// it holds fluid; whether either is among its 27 cells).
+    flags: Vec<u8>,
     /// Whether `dirty` marks any cell, and whether any particle was rigid at the last
     /// search (else the shares are all unknown and reordering them is skipped).
     any_dirty: bool,
     any_rigid: bool,
+    /// Whether the last search skipped the rigid cells far from fluid (see `cell_flags`).
+    skipped_far_rigid: bool,
 }
 
 impl Neighbours {
@@ -70,6 +75,12 @@ impl Neighbours {
     /// particles, [`crate::state::ParticleSet::live`]).
     pub fn searched(&self) -> usize {
         self.kernel_sum.len()
+    }
+
+    /// Whether the last search marked the cells near fluid and skipped the rigid cells far
+    /// from it (done only where those outnumber the cells that mark; a diagnostic).
+    pub fn skipped_far_rigid(&self) -> bool {
+        self.skipped_far_rigid
     }
 
     /// The grid of the dynamic particles (valid after [`Neighbours::search`]).
@@ -109,21 +120,31 @@ impl Neighbours {
             }
             crate::buffer::resize_exact(share, n, f64::NAN);
         }
-        self.dirty.clear();
-        crate::buffer::resize_exact(&mut self.dirty, self.grid.cells(), false);
+        self.flags.clear();
         let (mut any_dirty, mut any_rigid) = (false, false);
         if self.any_rigid || phase.contains(&Phase::Rigid) {
+            crate::buffer::resize_exact(&mut self.flags, self.grid.cells(), 0);
             for (i, &ph) in phase.iter().enumerate() {
+                let cell = &mut self.flags[self.grid.cell_of(i) as usize];
+                match ph {
+                    Phase::Rigid => {
+                        *cell |= cell_flags::RIGID;
+                        any_rigid = true;
+                        if self.rigid_share[0][i].is_nan() {
+                            *cell |= cell_flags::DIRTY;
+                            any_dirty = true;
+                        }
+                    }
+                    Phase::Fluid => *cell |= cell_flags::FLUID,
+                    Phase::Escaped => {}
+                }
                 if ph != Phase::Rigid {
                     self.rigid_share[0][i] = f64::NAN;
-                } else {
-                    any_rigid = true;
-                    if self.rigid_share[0][i].is_nan() {
-                        self.dirty[self.grid.cell_of(i) as usize] = true;
-                        any_dirty = true;
-                    }
                 }
             }
+            self.skipped_far_rigid = cell_flags::mark_near(&self.grid, spec, &mut self.flags);
+        } else {
+            self.skipped_far_rigid = false;
         }
         (self.any_dirty, self.any_rigid) = (any_dirty, any_rigid);
         let h2 = kernel.support_radius() * kernel.support_radius();
@@ -148,7 +169,7 @@ impl Neighbours {
             grid: &self.grid,
             other: &self.grid,
             wt: w,
-            dirty: &self.dirty,
+            flags: &self.flags,
             any_dirty: self.any_dirty,
             dynamic: true,
             h2,
@@ -226,8 +247,67 @@ impl Neighbours {
             + (self.rigid_share.iter().map(Vec::capacity).sum::<usize>()
                 + self.share_scratch.capacity())
                 * 8
-            + self.dirty.capacity()
+            + self.flags.capacity()
             + self.volume_gradient.capacity() * 24
+    }
+}
+
+/// Per-cell bits of a search with rigid particles. A rigid particle lists only fluid
+/// partners and recomputes its cached share only beside a DIRTY cell: in a cell with neither
+/// near it, it does no per-cell work at all (no row lookup, no gather).
+pub(super) mod cell_flags {
+    use super::CellGrid;
+    use super::GridSpec;
+
+    /// Holds a rigid particle whose share is not known.
+    pub const DIRTY: u8 = 1;
+    /// Holds a fluid particle.
+    pub const FLUID: u8 = 2;
+    /// A DIRTY cell is among its 27.
+    pub const NEAR_DIRTY: u8 = 4;
+    /// A FLUID cell is among its 27.
+    pub const NEAR_FLUID: u8 = 8;
+    /// Holds a rigid particle.
+    pub const RIGID: u8 = 16;
+
+    /// Sets the NEAR bits: each DIRTY or FLUID cell marks the cells of its row (the
+    /// neighbour relation is symmetric away from the key range's edge, where the fill looks
+    /// the row up anyway). Marking costs a row per marking cell and saves at most one per
+    /// rigid cell without fluid: where those are not the more numerous, every cell is marked
+    /// near instead (the fill then looks every row up, as without the flags).
+    /// Returns whether it marked selectively.
+    pub fn mark_near(grid: &CellGrid, spec: &GridSpec, flags: &mut [u8]) -> bool {
+        let marking = flags.iter().filter(|&&f| f & (DIRTY | FLUID) != 0).count();
+        let rigid_only = flags
+            .iter()
+            .filter(|&&f| f & (RIGID | FLUID) == RIGID)
+            .count();
+        if rigid_only <= marking {
+            flags.iter_mut().for_each(|f| *f |= NEAR_DIRTY | NEAR_FLUID);
+            return false;
+        }
+        // Cells come in Z-order: each row mostly follows from the last one looked up.
+        let mut last: Option<([i64; 3], [u32; 27])> = None;
+        for c in 0..flags.len() {
+            let f = flags[c];
+            let near = if f & DIRTY != 0 { NEAR_DIRTY } else { 0 }
+                | if f & FLUID != 0 { NEAR_FLUID } else { 0 };
+            if near == 0 {
+                continue;
+            }
+            let coord = grid.cell_coord(c as u32);
+            let row = match &last {
+                Some((pc, prow)) => grid.neighbour_row_after(spec, coord, *pc, prow),
+                None => grid.neighbour_row(spec, coord),
+            };
+            for &r in &row {
+                if r != u32::MAX {
+                    flags[r as usize] |= near;
+                }
+            }
+            last = Some((coord, row));
+        }
+        true
     }
 }
 
