@@ -76,21 +76,35 @@ fn visit(
     for (&j, &gf) in js.iter().zip(gs) {
         f(Partner::Dynamic(j as usize, gf));
     }
-    if p.phase[i] == Phase::Fluid {
-        let (ks, gs) = nb.boundary.of(i);
-        for (&k, &gf) in ks.iter().zip(gs) {
-            f(Partner::Boundary(k as usize, gf));
-        }
-    } else {
-        let id = p.id[i] as usize;
-        for c in contacts.rigid_of(id) {
+    if p.phase[i] != Phase::Fluid {
+        for c in contacts.rigid_of(p.id[i] as usize) {
             f(Partner::Dynamic(
                 index_of[c.j as usize] as usize,
                 c.gf as f64,
             ));
         }
-        for c in contacts.boundary_of(id) {
-            f(Partner::Boundary(c.j as usize, c.gf as f64));
+    }
+    visit_boundary(i, nb, p, contacts, |k, gf| f(Partner::Boundary(k, gf)));
+}
+
+/// Calls `f` for the boundary partners alone of dynamic particle i (in the order [`visit`]
+/// gives them): (boundary index, gradient factor).
+#[inline(always)]
+fn visit_boundary(
+    i: usize,
+    nb: &Neighbours,
+    p: &ParticleSet,
+    contacts: &RigidContacts,
+    mut f: impl FnMut(usize, f64),
+) {
+    if p.phase[i] == Phase::Fluid {
+        let (ks, gs) = nb.boundary.of(i);
+        for (&k, &gf) in ks.iter().zip(gs) {
+            f(k as usize, gf);
+        }
+    } else {
+        for c in contacts.boundary_of(p.id[i] as usize) {
+            f(c.j as usize, c.gf as f64);
         }
     }
 }
@@ -428,13 +442,11 @@ impl Stage for Brookshaw1985 {
                     q[k] += q_kl;
                     q[l as usize] -= q_kl;
                 }
-                // The fluid's heat, scattered in particle order (serial: deterministic).
+                // The fluid's heat, scattered in particle order (serial: deterministic;
+                // over the boundary partners alone).
                 for i in 0..n {
-                    visit(i, nb, pr, contacts, index_of, |e| {
-                        if let Partner::Boundary(k, gf) = e
-                            && walls[bwall[k] as usize].is_none()
-                            && s.conducts(k)
-                        {
+                    visit_boundary(i, nb, pr, contacts, |k, gf| {
+                        if walls[bwall[k] as usize].is_none() && s.conducts(k) {
                             q[k] -= fs_heat(s, i, k, gf);
                         }
                     });
