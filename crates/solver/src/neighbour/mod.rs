@@ -62,7 +62,7 @@ pub struct Neighbours {
     /// a rigid particle whose share is not known, whose neighbours recompute theirs; whether
     /// it holds fluid; whether either is among its 27 cells).
     flags: Vec<u8>,
-    /// Whether `dirty` marks any cell, and whether any particle was rigid at the last
+    /// Whether any cell is DIRTY, and whether any particle was rigid at the last
     /// search (else the shares are all unknown and reordering them is skipped).
     any_dirty: bool,
     any_rigid: bool,
