@@ -85,6 +85,42 @@ impl Kernel {
         (self.norm * w, self.grad_norm * g)
     }
 
+    /// `pair(sqrt(r2[k]))` into `(w[k], gf[k])` for every k, bitwise (sqrt and division
+    /// are exact in IEEE arithmetic, and the branches become selects): one loop without
+    /// branches that the compiler vectorises, so the square roots and the cubic spline's
+    /// divisions run four to a vector instruction instead of queueing one by one on the
+    /// divider (the neighbour search's kernel evaluations).
+    #[inline]
+    pub fn pairs_of_squares(&self, r2: &[f64], w: &mut [f64], gf: &mut [f64]) {
+        let n = r2.len().min(w.len()).min(gf.len());
+        let (r2, w, gf) = (&r2[..n], &mut w[..n], &mut gf[..n]);
+        let (h, inv_h, norm, grad_norm) = (self.h, self.inv_h, self.norm, self.grad_norm);
+        match self.kind {
+            KernelKind::CubicSpline => {
+                for ((&r2, w), gf) in r2.iter().zip(w.iter_mut()).zip(gf.iter_mut()) {
+                    let r = r2.sqrt();
+                    let q = r * inv_h;
+                    let a = 1.0 - q;
+                    let (w_in, g_in) = (6.0 * q * q * (q - 1.0) + 1.0, 3.0 * q - 2.0);
+                    let (w_out, g_out) = (2.0 * a * a * a, -a * a / q);
+                    let inner = q <= 0.5;
+                    let inside = r < h && q < 1.0;
+                    let (ws, gs) = (
+                        if inner { w_in } else { w_out },
+                        if inner { g_in } else { g_out },
+                    );
+                    *w = if inside { norm * ws } else { 0.0 };
+                    *gf = if inside { grad_norm * gs } else { 0.0 };
+                }
+            }
+            KernelKind::WendlandC2 => {
+                for ((&r2, w), gf) in r2.iter().zip(w.iter_mut()).zip(gf.iter_mut()) {
+                    (*w, *gf) = self.pair(r2.sqrt());
+                }
+            }
+        }
+    }
+
     /// W(0) [m^-3].
     #[inline(always)]
     pub fn w_zero(&self) -> f64 {
@@ -133,6 +169,29 @@ mod tests {
             assert_eq!(k.w(0.1), 0.0);
             assert_eq!(k.grad_factor(0.1), 0.0);
             assert_eq!(k.w(0.2), 0.0);
+        }
+    }
+
+    #[test]
+    fn batch_pairs_are_bitwise_the_scalar_ones() {
+        // h = 3.7: h * (1 / h) rounds below 1, so r = h is caught only by the test on r.
+        for (kind, h) in [
+            (KernelKind::CubicSpline, 0.1),
+            (KernelKind::CubicSpline, 3.7),
+            (KernelKind::WendlandC2, 0.1),
+        ] {
+            let k = Kernel::new(kind, h);
+            // Squares of distances across both branches, the branch point, the support (and
+            // just past it) and self (0).
+            let mut r2: Vec<f64> = (0..=1100).map(|i| (1e-3 * h * i as f64).powi(2)).collect();
+            r2.extend([0.0, (0.5 * h).powi(2), h * h, (h * h).next_up()]);
+            let (mut w, mut gf) = (vec![f64::NAN; r2.len()], vec![f64::NAN; r2.len()]);
+            k.pairs_of_squares(&r2, &mut w, &mut gf);
+            for (m, &s) in r2.iter().enumerate() {
+                let (ws, gs) = k.pair(s.sqrt());
+                assert_eq!(w[m].to_bits(), ws.to_bits(), "{kind:?} h={h} W at r2={s}");
+                assert_eq!(gf[m].to_bits(), gs.to_bits(), "{kind:?} h={h} gf at r2={s}");
+            }
         }
     }
 }

@@ -28,6 +28,8 @@ pub(super) struct Candidates {
     wt: Vec<f64>,
     hit: Vec<u32>,
     hit_r2: Vec<f64>,
+    /// Squared distance of every candidate to the particle scanned.
+    cand_r2: Vec<f64>,
     /// The hits' neighbour indices, (dW/dr)/r and W, compacted (self excluded), copied to
     /// the lists in bulk.
     out_j: Vec<u32>,
@@ -57,7 +59,13 @@ impl Candidates {
 
     fn reserve(&mut self, n: usize) {
         if self.x.len() < n {
-            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.wt] {
+            for v in [
+                &mut self.x,
+                &mut self.y,
+                &mut self.z,
+                &mut self.wt,
+                &mut self.cand_r2,
+            ] {
                 v.resize(n, 0.0);
             }
             self.id.resize(n, 0);
@@ -87,32 +95,52 @@ impl Candidates {
             .map(|&c| grid.cell_points(c).0.len())
             .sum();
         self.reserve(total);
+        if total == 0 {
+            self.len = 0;
+            return;
+        }
         let (lo, hi, cull) = match run_box {
             Some((lo, hi)) => (lo, hi, h2),
             None => (Vec3::zeros(), Vec3::zeros(), f64::INFINITY),
         };
+        // The outputs sliced to one length, so that one bound covers them all.
+        let (cx, cy, cz) = (
+            &mut self.x[..total],
+            &mut self.y[..total],
+            &mut self.z[..total],
+        );
+        let (cid, cwt) = (&mut self.id[..total], &mut self.wt[..total]);
         let mut m = 0usize;
+        // Squared distance from the run's box; every point is written, and kept (m
+        // advances) only within the support. m <= written < total.
+        // (A macro: as a closure called from two loops it is not inlined, 6 % of the search.)
+        macro_rules! put {
+            ($p:expr, $j:expr) => {{
+                let (p, j): (&Vec3, u32) = ($p, $j);
+                let d = (lo - p).sup(&(p - hi)).sup(&Vec3::zeros());
+                let c = m.min(total - 1);
+                cx[c] = p.x;
+                cy[c] = p.y;
+                cz[c] = p.z;
+                cid[c] = j;
+                cwt[c] = wt[j as usize];
+                m += (d.norm_squared() < cull && keep(j)) as usize;
+            }};
+        }
         for &nc in row {
             if nc == u32::MAX {
                 continue;
             }
+            // Points stored in index order (the dynamic grid) or through their ids.
             let (xs, start, ids) = grid.cell_points(nc);
-            for (k, p) in xs.iter().enumerate() {
-                let j = if ids.is_empty() {
-                    start + k as u32
-                } else {
-                    ids[k].1
-                };
-                // Squared distance from the run's box; every point is written, and kept
-                // (m advances) only within the support. m <= written < total.
-                let d = (lo - p).sup(&(p - hi)).sup(&Vec3::zeros());
-                let c = m.min(total - 1);
-                self.x[c] = p.x;
-                self.y[c] = p.y;
-                self.z[c] = p.z;
-                self.id[c] = j;
-                self.wt[c] = wt[j as usize];
-                m += (d.norm_squared() < cull && keep(j)) as usize;
+            if ids.is_empty() {
+                for (k, p) in xs.iter().enumerate() {
+                    put!(p, start + k as u32);
+                }
+            } else {
+                for (p, &(_, j)) in xs.iter().zip(ids) {
+                    put!(p, j);
+                }
             }
         }
         self.len = m;
@@ -140,20 +168,22 @@ impl Candidates {
         }
         let hit = &self.hit[..cnt];
         let hit_r2 = &self.hit_r2[..cnt];
-        // Kernel values of the hits into fixed buffers, self dropped by not advancing m
-        // (its weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
         let (oj, ogf, ow) = (
             &mut self.out_j[..cnt],
             &mut self.out_gf[..cnt],
             &mut self.out_w[..cnt],
         );
+        // Kernel values of every hit in one vectorised loop, then compacted in place with
+        // self dropped by not advancing m (c <= h: a slot is read before it is overwritten;
+        // self's weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
+        kernel.pairs_of_squares(hit_r2, ow, ogf);
         let (mut s, mut t) = (0.0, 0.0);
         let mut m = 0usize;
-        for (&k, &r2) in hit.iter().zip(hit_r2) {
+        for (h, (&k, &r2)) in hit.iter().zip(hit_r2).enumerate() {
             let k = k as usize;
             let j = self.id[k];
-            let (w, gf) = kernel.pair(r2.sqrt());
-            let c = m.min(cnt - 1);
+            let (w, gf) = (ow[h], ogf[h]);
+            let c = m.min(h);
             oj[c] = j;
             ogf[c] = gf;
             ow[c] = w;
@@ -179,20 +209,24 @@ impl Candidates {
         if n == 0 {
             return 0;
         }
-        // Two store streams only (candidate slot, r^2), so the loop keeps its pointers in
-        // registers; cnt <= k < n keeps the writes in bounds.
+        // Non-periodic: every candidate's r^2 in one vectorised loop, then compacted (two
+        // store streams only, so the loop keeps its pointers in registers; cnt <= k < n
+        // keeps the writes in bounds).
         let (hit, hit_r2) = (&mut self.hit[..n], &mut self.hit_r2[..n]);
         let mut cnt = 0usize;
-        let xyz = self.x[..n]
-            .iter()
-            .zip(&self.y[..n])
-            .zip(&self.z[..n])
-            .enumerate();
         match periodic {
             None => {
-                for (k, ((&cx, &cy), &cz)) in xyz {
+                let r2s = &mut self.cand_r2[..n];
+                for (((r2, &cx), &cy), &cz) in r2s
+                    .iter_mut()
+                    .zip(&self.x[..n])
+                    .zip(&self.y[..n])
+                    .zip(&self.z[..n])
+                {
                     let (dx, dy, dz) = (xi.x - cx, xi.y - cy, xi.z - cz);
-                    let r2 = dx * dx + dy * dy + dz * dz;
+                    *r2 = dx * dx + dy * dy + dz * dz;
+                }
+                for (k, &r2) in r2s.iter().enumerate() {
                     let c = cnt.min(n - 1);
                     hit[c] = k as u32;
                     hit_r2[c] = r2;
@@ -200,7 +234,8 @@ impl Candidates {
                 }
             }
             Some(d) => {
-                for (k, ((&cx, &cy), &cz)) in xyz {
+                let xyz = self.x[..n].iter().zip(&self.y[..n]).zip(&self.z[..n]);
+                for (k, ((&cx, &cy), &cz)) in xyz.enumerate() {
                     let r2 = d.delta(xi, &Vec3::new(cx, cy, cz)).norm_squared();
                     let c = cnt.min(n - 1);
                     hit[c] = k as u32;
