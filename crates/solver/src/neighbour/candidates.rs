@@ -173,30 +173,31 @@ impl Candidates {
             &mut self.out_gf[..cnt],
             &mut self.out_w[..cnt],
         );
-        // Kernel values of every hit in one vectorised loop, then compacted in place with
-        // self dropped by not advancing m (c <= h: a slot is read before it is overwritten;
-        // self's weight is zeroed: adding +0.0 leaves the sums bitwise as they were).
+        // Kernel values of every hit in one vectorised loop; then the partners and sums,
+        // with self (at most one hit) found rather than compacted out, and left out of the
+        // copy (its weight is zeroed: adding +0.0 or -0.0 leaves the sums bitwise as they
+        // were).
         kernel.pairs_of_squares(hit_r2, ow, ogf);
         let (mut s, mut t) = (0.0, 0.0);
-        let mut m = 0usize;
-        for (h, (&k, &r2)) in hit.iter().zip(hit_r2).enumerate() {
+        let mut me = cnt;
+        for (h, ((&k, &r2), oj)) in hit.iter().zip(hit_r2).zip(oj.iter_mut()).enumerate() {
             let k = k as usize;
             let j = self.id[k];
-            let (w, gf) = (ow[h], ogf[h]);
-            let c = m.min(h);
-            oj[c] = j;
-            ogf[c] = gf;
-            ow[c] = w;
+            *oj = j;
             let keep = j != skip;
-            m += keep as usize;
+            me = if keep { me } else { h };
             let wt = if keep { self.wt[k] } else { 0.0 };
-            s += wt * w;
-            t += wt * r2 * gf;
+            s += wt * ow[h];
+            t += wt * r2 * ogf[h];
         }
-        out.index.extend_from_slice(&oj[..m]);
-        out.grad_factor.extend_from_slice(&ogf[..m]);
+        let after = (me + 1).min(cnt);
+        out.index.extend_from_slice(&oj[..me]);
+        out.index.extend_from_slice(&oj[after..]);
+        out.grad_factor.extend_from_slice(&ogf[..me]);
+        out.grad_factor.extend_from_slice(&ogf[after..]);
         if keep_w {
-            out.kernel.extend_from_slice(&ow[..m]);
+            out.kernel.extend_from_slice(&ow[..me]);
+            out.kernel.extend_from_slice(&ow[after..]);
         }
         (s, t)
     }
