@@ -1,9 +1,10 @@
 //! The inner loop of the neighbour search. Consecutive particles mostly share a cell
 //! (Z-order), so the points of the 27 cells around that cell are gathered once per run into
 //! contiguous coordinate arrays, keeping only those within the support of the box around
-//! the run's particles. Each particle of the run then scans them branch-free: every
-//! candidate is written to the hit arrays and the hit count advances only when it lies
-//! within the support. Kernel values are evaluated for the hits alone.
+//! the run's particles. Each particle of the run then scans them branch-free (four at a
+//! time with AVX2, `hits_avx2`): every candidate is written to the hit arrays and the hit
+//! count advances only when it lies within the support. Kernel values are evaluated for the
+//! hits alone, in one vectorised loop.
 //!
 //! Each thread keeps three candidate sets per run: every point (for fluid particles), the
 //! fluid points only (a rigid particle's list and moving share), and the rigid points only
@@ -210,29 +211,18 @@ impl Candidates {
         if n == 0 {
             return 0;
         }
-        // Non-periodic: every candidate's r^2 in one vectorised loop, then compacted (two
-        // store streams only, so the loop keeps its pointers in registers; cnt <= k < n
-        // keeps the writes in bounds).
         let (hit, hit_r2) = (&mut self.hit[..n], &mut self.hit_r2[..n]);
         let mut cnt = 0usize;
         match periodic {
+            #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
             None => {
-                let r2s = &mut self.cand_r2[..n];
-                for (((r2, &cx), &cy), &cz) in r2s
-                    .iter_mut()
-                    .zip(&self.x[..n])
-                    .zip(&self.y[..n])
-                    .zip(&self.z[..n])
-                {
-                    let (dx, dy, dz) = (xi.x - cx, xi.y - cy, xi.z - cz);
-                    *r2 = dx * dx + dy * dy + dz * dz;
-                }
-                for (k, &r2) in r2s.iter().enumerate() {
-                    let c = cnt.min(n - 1);
-                    hit[c] = k as u32;
-                    hit_r2[c] = r2;
-                    cnt += (r2 < h2) as usize;
-                }
+                let (x, y, z) = (&self.x[..n], &self.y[..n], &self.z[..n]);
+                cnt = super::hits_avx2::hits(x, y, z, xi, h2, hit, hit_r2);
+            }
+            #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+            None => {
+                let (x, y, z) = (&self.x[..n], &self.y[..n], &self.z[..n]);
+                cnt = scalar_hits(x, y, z, xi, h2, &mut self.cand_r2, hit, hit_r2);
             }
             Some(d) => {
                 let xyz = self.x[..n].iter().zip(&self.y[..n]).zip(&self.z[..n]);
@@ -278,5 +268,90 @@ impl Candidates {
             t += self.wt[k] * r2 * gf;
         }
         (s, t)
+    }
+}
+
+/// The portable loop of [`Candidates::hits`] (non-periodic; `r2s` scratch at least as long
+/// as `xs`): every candidate's r^2 in one vectorised loop, then compacted (two store streams
+/// only, so the loop keeps its pointers in registers; cnt <= k < n keeps the writes in
+/// bounds). Bitwise the AVX2 loop's result.
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx2"), allow(dead_code))]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn scalar_hits(
+    xs: &[f64],
+    ys: &[f64],
+    zs: &[f64],
+    xi: &Vec3,
+    h2: f64,
+    r2s: &mut [f64],
+    hit: &mut [u32],
+    hit_r2: &mut [f64],
+) -> usize {
+    let n = xs.len();
+    let (r2s, hit, hit_r2) = (&mut r2s[..n], &mut hit[..n], &mut hit_r2[..n]);
+    for (((r2, &cx), &cy), &cz) in r2s.iter_mut().zip(xs).zip(ys).zip(zs) {
+        let (dx, dy, dz) = (xi.x - cx, xi.y - cy, xi.z - cz);
+        *r2 = dx * dx + dy * dy + dz * dz;
+    }
+    let mut cnt = 0usize;
+    for (k, &r2) in r2s.iter().enumerate() {
+        let c = cnt.min(n - 1);
+        hit[c] = k as u32;
+        hit_r2[c] = r2;
+        cnt += (r2 < h2) as usize;
+    }
+    cnt
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The straightforward loop: every candidate in slot order, kept where r^2 < h^2.
+    fn oracle(x: &[f64], y: &[f64], z: &[f64], xi: &Vec3, h2: f64) -> Vec<(u32, u64)> {
+        (0..x.len())
+            .filter_map(|k| {
+                let (dx, dy, dz) = (xi.x - x[k], xi.y - y[k], xi.z - z[k]);
+                let r2 = dx * dx + dy * dy + dz * dz;
+                (r2 < h2).then_some((k as u32, r2.to_bits()))
+            })
+            .collect()
+    }
+
+    proptest! {
+        /// Both hit loops (AVX2 where compiled in, and the portable one) give the oracle's
+        /// hits, in order, with bitwise its squared distances, for every count mod 4 and
+        /// candidates on the support (r^2 = h^2 exactly is not a hit).
+        #[test]
+        fn hit_loops_are_bitwise_the_oracle(
+            pts in prop::collection::vec((-2i32..=2, -2i32..=2, -2i32..=2, 0.0f64..1.0), 0..40),
+        ) {
+            let xi = Vec3::new(0.25, -0.5, 0.125);
+            let h2 = 1.0;
+            // Lattice points at distance exactly 1 along an axis, and scattered ones.
+            let p: Vec<Vec3> = pts
+                .iter()
+                .map(|&(a, b, c, f)| {
+                    let l = Vec3::new(a as f64, b as f64, c as f64) * 0.5;
+                    if f < 0.3 { xi + Vec3::new(1.0, 0.0, 0.0) } else { xi + l * f }
+                })
+                .collect();
+            let (x, y, z): (Vec<f64>, Vec<f64>, Vec<f64>) =
+                (p.iter().map(|v| v.x).collect(), p.iter().map(|v| v.y).collect(), p.iter().map(|v| v.z).collect());
+            let want = oracle(&x, &y, &z, &xi, h2);
+            let n = x.len();
+            let (mut hit, mut hit_r2, mut r2s) = (vec![0u32; n], vec![0.0; n], vec![0.0; n]);
+            let cnt = if n == 0 { 0 } else { scalar_hits(&x, &y, &z, &xi, h2, &mut r2s, &mut hit, &mut hit_r2) };
+            let got: Vec<(u32, u64)> = (0..cnt).map(|h| (hit[h], hit_r2[h].to_bits())).collect();
+            prop_assert_eq!(&got, &want);
+            #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+            {
+                let (mut hit, mut hit_r2) = (vec![0u32; n], vec![0.0; n]);
+                let cnt = super::super::hits_avx2::hits(&x, &y, &z, &xi, h2, &mut hit, &mut hit_r2);
+                let got: Vec<(u32, u64)> = (0..cnt).map(|h| (hit[h], hit_r2[h].to_bits())).collect();
+                prop_assert_eq!(&got, &want);
+            }
+        }
     }
 }

@@ -13,6 +13,8 @@
 mod candidates;
 mod fill;
 pub mod grid;
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod hits_avx2;
 mod lists;
 pub mod zorder;
 
