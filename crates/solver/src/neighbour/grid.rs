@@ -4,6 +4,8 @@
 //! their cell (unique (key, index) pairs, so the order is deterministic), and occupied cells
 //! are found through an open-addressing hash table. Memory grows with the number of
 //! occupied cells, not with the domain volume, so splashes far from the splat cost nothing.
+//! Where the box of occupied cells holds at most a few cells per point, a dense index over
+//! it answers the row lookups instead (the same rows, with loads instead of hash probes).
 
 use super::zorder::morton;
 use crate::Vec3;
@@ -125,6 +127,25 @@ pub struct CellGrid {
     /// For static grids: which cells have an occupied cell among their 27 (see
     /// [`CellGrid::build_near_map`]).
     near: Option<NearMap>,
+    /// Where the box of occupied cells is small enough: each cell's index by coordinates
+    /// (see [`DenseIndex`]); empty otherwise.
+    dense: DenseIndex,
+}
+
+/// At most this many box cells per point for a [`DenseIndex`] (32 B per point at most;
+/// beyond it, a splash spread far, the hash table serves alone). The late coarse build-up
+/// needs 4.6: 20 splats on a plate, 31 cells high.
+const DENSE_CELLS_PER_POINT: usize = 8;
+
+/// The cell index (u32::MAX: none) of every cell of the box of occupied cells grown by one,
+/// so that a row's 27 lookups are 9 runs of 3 loads instead of 27 hash probes. Kept only
+/// for non-periodic grids whose cells are all away from the key range's edge: there the
+/// hash table finds exactly the cell of each coordinate, so both give the same rows.
+#[derive(Default, Debug, Clone)]
+struct DenseIndex {
+    lo: [i64; 3],
+    dims: [i64; 3],
+    cell: Vec<u32>,
 }
 
 /// A bit per cell of a box of cells: set where an occupied cell is among the 27 around it.
@@ -208,6 +229,45 @@ impl CellGrid {
                 slot = (slot + 1) & self.mask;
             }
             self.table[slot] = (key, c as u32);
+        }
+        self.build_dense(spec);
+    }
+
+    /// Fills [`DenseIndex`] where it applies (see there), else empties it.
+    fn build_dense(&mut self, spec: &GridSpec) {
+        let d = &mut self.dense;
+        d.cell.clear();
+        let live = self.cell_key.iter().filter(|&&k| k != PARKED).count();
+        if live == 0 || spec.wrap.iter().any(Option::is_some) {
+            return;
+        }
+        let (mut lo, mut hi) = ([i64::MAX; 3], [i64::MIN; 3]);
+        for c in &self.cell_coord[..live] {
+            if near_key_edge(*c) {
+                return;
+            }
+            for a in 0..3 {
+                lo[a] = lo[a].min(c[a] - 1);
+                hi[a] = hi[a].max(c[a] + 1);
+            }
+        }
+        let dims = [hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1];
+        let cells = dims
+            .iter()
+            .try_fold(1usize, |m, &v| m.checked_mul(v as usize));
+        let points = self.sorted.len().max(1024);
+        match cells {
+            Some(cells) if cells <= DENSE_CELLS_PER_POINT * points => {
+                (d.lo, d.dims) = (lo, dims);
+                crate::buffer::resize_exact(&mut d.cell, cells, u32::MAX);
+                d.cell.fill(u32::MAX);
+                for (c, coord) in self.cell_coord[..live].iter().enumerate() {
+                    let i = ((coord[2] - lo[2]) * dims[1] + (coord[1] - lo[1])) * dims[0]
+                        + (coord[0] - lo[0]);
+                    d.cell[i as usize] = c as u32;
+                }
+            }
+            _ => {}
         }
     }
 
@@ -335,6 +395,10 @@ impl CellGrid {
         if self.cell_key.is_empty() {
             return row;
         }
+        if !self.dense.cell.is_empty() {
+            self.dense_row(coord, &mut row);
+            return row;
+        }
         for (r, k) in row.iter_mut().zip(spec.neighbour_keys(coord)) {
             *r = self.find(k).unwrap_or(u32::MAX);
         }
@@ -369,6 +433,7 @@ impl CellGrid {
             coord[2] - prev_coord[2],
         ];
         if d.iter().any(|&v| v.abs() > 2)
+            || !self.dense.cell.is_empty()
             || self.cell_key.is_empty()
             || near_key_edge(coord)
             || near_key_edge(prev_coord)
@@ -395,6 +460,35 @@ impl CellGrid {
         row
     }
 
+    /// The row around `coord` from the dense index (cells outside its box: none).
+    #[inline]
+    fn dense_row(&self, coord: [i64; 3], row: &mut [u32; 27]) {
+        let d = &self.dense;
+        let x0 = coord[0] - 1 - d.lo[0];
+        let inside_x = x0 >= 0 && x0 + 3 <= d.dims[0];
+        let mut n = 0;
+        for dz in -1..=1i64 {
+            for dy in -1..=1i64 {
+                let (y, z) = (coord[1] + dy - d.lo[1], coord[2] + dz - d.lo[2]);
+                if y >= 0 && y < d.dims[1] && z >= 0 && z < d.dims[2] {
+                    let base = (z * d.dims[1] + y) * d.dims[0];
+                    if inside_x {
+                        let b = (base + x0) as usize;
+                        row[n..n + 3].copy_from_slice(&d.cell[b..b + 3]);
+                    } else {
+                        for dx in 0..3 {
+                            let x = x0 + dx;
+                            if x >= 0 && x < d.dims[0] {
+                                row[n + dx as usize] = d.cell[(base + x) as usize];
+                            }
+                        }
+                    }
+                }
+                n += 3;
+            }
+        }
+    }
+
     /// Occupied cells of `self` around each occupied cell of `of` (u32::MAX where none),
     /// written into `out` (one row per cell of `of`).
     pub fn neighbour_cells_of(&self, spec: &GridSpec, of: &CellGrid, out: &mut Vec<[u32; 27]>) {
@@ -414,6 +508,7 @@ impl CellGrid {
             + self.point_cell.capacity() * 4
             + self.table.capacity() * 16
             + self.near.as_ref().map_or(0, |m| m.bits.capacity() * 8)
+            + self.dense.cell.capacity() * 4
     }
 }
 
@@ -428,4 +523,67 @@ pub(super) fn near_key_edge(c: [i64; 3]) -> bool {
 #[inline(always)]
 fn hash(key: u64) -> usize {
     (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 20) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// The dense index gives bitwise the hash table's rows, fresh and reused, for every
+    /// occupied cell and for coordinates around and beyond the box (where it finds none),
+    /// and a box past the size limit falls back to the table.
+    #[test]
+    fn dense_rows_are_the_hash_rows() {
+        let h = 0.1;
+        let domain = Domain {
+            min: Vec3::new(-100.0, -100.0, -100.0),
+            max: Vec3::new(100.0, 100.0, 100.0),
+            periodic: [false; 3],
+        };
+        let spec = GridSpec::new(&domain, h).unwrap();
+        let mut rng = SplitMix64(7);
+        // A slab with holes: occupied and empty cells inside the box.
+        let x: Vec<Vec3> = (0..3000)
+            .map(|_| {
+                let v = Vec3::new(rng.unit(), rng.unit(), 0.3 * rng.unit());
+                v * 0.8 - Vec3::new(0.4, 0.4, 0.1)
+            })
+            .collect();
+        let mut grid = CellGrid::default();
+        grid.build(&spec, &x);
+        assert!(
+            !grid.dense.cell.is_empty(),
+            "the slab's box is within the limit"
+        );
+        let mut hash = grid.clone();
+        hash.dense = DenseIndex::default();
+        let mut coords: Vec<[i64; 3]> = grid.cell_coord.clone();
+        for c in &grid.cell_coord {
+            for d in [-3i64, -2, 2, 3] {
+                coords.push([c[0] + d, c[1], c[2]]);
+                coords.push([c[0], c[1] + d, c[2] - d]);
+            }
+        }
+        coords.push([1000, 0, 0]);
+        let mut prev: Option<([i64; 3], [u32; 27], [u32; 27])> = None;
+        for &c in &coords {
+            let (a, b) = (grid.neighbour_row(&spec, c), hash.neighbour_row(&spec, c));
+            assert_eq!(a, b, "row at {c:?}");
+            if let Some((pc, pa, pb)) = prev {
+                let a = grid.neighbour_row_after(&spec, c, pc, &pa);
+                let b = hash.neighbour_row_after(&spec, c, pc, &pb);
+                assert_eq!(a, b, "row at {c:?} after {pc:?}");
+            }
+            prev = Some((c, a, b));
+        }
+        // One point far away: the box exceeds DENSE_CELLS_PER_POINT cells per point.
+        let mut far = x.clone();
+        far.push(Vec3::new(50.0, 50.0, 50.0));
+        grid.build(&spec, &far);
+        assert!(
+            grid.dense.cell.is_empty(),
+            "a far point's box falls back to the table"
+        );
+    }
 }
