@@ -273,7 +273,10 @@ impl CellGrid {
 
     /// Builds the map of cells that have an occupied cell among their 27, so that searches
     /// from far cells skip the 27 lookups (static grids in non-periodic domains).
+    /// A static grid keeps no [`DenseIndex`]: it is queried only near walls (1 % of the
+    /// bench block's search) and its box would cost 17 B per boundary particle there.
     pub fn build_near_map(&mut self) {
+        self.dense = DenseIndex::default();
         if self.cell_coord.is_empty() {
             return;
         }
