@@ -21,7 +21,23 @@ pub struct Table {
     x: Vec<f64>,
     y: Vec<f64>,
     extend: Extend,
+    /// Where a segment search starts: see [`Bins`].
+    bins: Bins,
 }
+
+/// Uniform bins over [x_0, x_last] (BINS_PER_SEGMENT per segment): each holds the segment
+/// of its left edge, from which [`Table::segment`] steps to the argument's segment in a
+/// step or two instead of bisecting (three lookups per particle per step in the heat
+/// stage). The steps make the result exact whatever the bins' rounding: bitwise the
+/// bisection's.
+#[derive(Clone, Debug, PartialEq, Default)]
+struct Bins {
+    x0: f64,
+    inv_width: f64,
+    start: Vec<u32>,
+}
+
+const BINS_PER_SEGMENT: usize = 4;
 
 /// Why a table was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -66,7 +82,32 @@ impl Table {
         if extend == Extend::Linear && x.len() < 2 {
             return Err(TableError::Shape);
         }
-        Ok(Self { x, y, extend })
+        Ok(Self::with_bins(x, y, extend))
+    }
+
+    /// The table with its [`Bins`] (none for a single point).
+    fn with_bins(x: Vec<f64>, y: Vec<f64>, extend: Extend) -> Self {
+        let mut t = Self {
+            x,
+            y,
+            extend,
+            bins: Bins::default(),
+        };
+        let n = t.x.len();
+        if n >= 2 {
+            let (x0, span) = (t.x[0], t.x[n - 1] - t.x[0]);
+            let count = BINS_PER_SEGMENT * (n - 1);
+            let width = span / count as f64;
+            let start = (0..count)
+                .map(|b| t.bisect(x0 + b as f64 * width) as u32)
+                .collect();
+            t.bins = Bins {
+                x0,
+                inv_width: count as f64 / span,
+                start,
+            };
+        }
+        t
     }
 
     /// A strictly increasing table (h(T)), so that [`Table::inverse`] exists.
@@ -80,11 +121,7 @@ impl Table {
 
     /// A constant y.
     pub fn constant(y: f64) -> Self {
-        Self {
-            x: vec![0.0],
-            y: vec![y],
-            extend: Extend::Constant,
-        }
+        Self::with_bins(vec![0.0], vec![y], Extend::Constant)
     }
 
     /// The table's points.
@@ -93,7 +130,29 @@ impl Table {
     }
 
     /// Segment index k with x in [x_k, x_{k+1}] (clamped to the end segments).
+    #[inline]
     fn segment(&self, x: f64) -> usize {
+        let b = &self.bins;
+        let f = (x - b.x0) * b.inv_width;
+        // In range (NaN is not): start at the bin's segment, step down while its start
+        // lies above x, then up while the next one does not: the last k with x_k <= x,
+        // clamped to the end segments, as the bisection gives.
+        if f >= 0.0 && f < b.start.len() as f64 {
+            let xs = &self.x;
+            let mut k = b.start[f as usize] as usize;
+            while k > 0 && xs[k] > x {
+                k -= 1;
+            }
+            while k + 2 < xs.len() && xs[k + 1] <= x {
+                k += 1;
+            }
+            return k;
+        }
+        self.bisect(x)
+    }
+
+    /// [`Table::segment`] by bisection.
+    fn bisect(&self, x: f64) -> usize {
         let n = self.x.len();
         // partition_point: the first index whose x exceeds the argument.
         self.x.partition_point(|&a| a <= x).clamp(1, n - 1) - 1
@@ -130,16 +189,12 @@ impl Table {
 
     /// The inverse table x(y) of a [`Table::monotone`] table (same points, axes swapped).
     pub fn inverse(&self) -> Self {
-        Self {
-            x: self.y.clone(),
-            y: self.x.clone(),
-            extend: self.extend,
-        }
+        Self::with_bins(self.y.clone(), self.x.clone(), self.extend)
     }
 
     /// Heap bytes held.
     pub fn heap_bytes(&self) -> usize {
-        16 * self.x.capacity()
+        16 * self.x.capacity() + 4 * self.bins.start.capacity()
     }
 }
 
@@ -167,5 +222,35 @@ mod tests {
             Err(TableError::NotIncreasing { index: 1 })
         );
         assert_eq!(Table::constant(3.0).eval(-7.0), 3.0);
+    }
+
+    proptest::proptest! {
+        /// The binned segment search is the bisection's, for arguments on the points, an ulp
+        /// either side, between them, beyond the ends and NaN; so eval, slope and the
+        /// inverse are bitwise what they were.
+        #[test]
+        fn binned_segments_are_the_bisection_ones(
+            gaps in proptest::collection::vec(1e-6f64..1e3, 1..60),
+            x0 in -1e3f64..1e4,
+            fractions in proptest::collection::vec(-0.2f64..1.2, 0..40),
+        ) {
+            let mut x = vec![x0];
+            for g in &gaps {
+                x.push(x.last().unwrap() + g);
+            }
+            let y: Vec<f64> = (0..x.len()).map(|k| k as f64).collect();
+            let t = Table::monotone(x.clone(), y).unwrap();
+            let (lo, hi) = (x[0], x[x.len() - 1]);
+            let mut args: Vec<f64> = x.iter().flat_map(|&v| [v, v.next_up(), v.next_down()]).collect();
+            args.extend(fractions.iter().map(|f| lo + f * (hi - lo)));
+            args.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e300, 1e300]);
+            for a in args {
+                proptest::prop_assert_eq!(t.segment(a), t.bisect(a), "x = {}", a);
+            }
+            let inv = t.inverse();
+            for k in 0..x.len() {
+                proptest::prop_assert_eq!(inv.segment(k as f64 + 0.5), inv.bisect(k as f64 + 0.5));
+            }
+        }
     }
 }
