@@ -342,7 +342,7 @@ mod tests {
             let want = oracle(&x, &y, &z, &xi, h2);
             let n = x.len();
             let (mut hit, mut hit_r2, mut r2s) = (vec![0u32; n], vec![0.0; n], vec![0.0; n]);
-            let cnt = if n == 0 { 0 } else { scalar_hits(&x, &y, &z, &xi, h2, &mut r2s, &mut hit, &mut hit_r2) };
+            let cnt = scalar_hits(&x, &y, &z, &xi, h2, &mut r2s, &mut hit, &mut hit_r2);
             let got: Vec<(u32, u64)> = (0..cnt).map(|h| (hit[h], hit_r2[h].to_bits())).collect();
             prop_assert_eq!(&got, &want);
             #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]

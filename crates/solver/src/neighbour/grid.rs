@@ -230,11 +230,13 @@ impl CellGrid {
             }
             self.table[slot] = (key, c as u32);
         }
-        self.build_dense(spec);
+        self.dense.cell.clear();
     }
 
-    /// Fills [`DenseIndex`] where it applies (see there), else empties it.
-    fn build_dense(&mut self, spec: &GridSpec) {
+    /// Fills the [`DenseIndex`] where it applies (see there), else leaves it empty: for a
+    /// grid rebuilt and queried every step (the dynamic particles'). Call after a build;
+    /// static and temporary grids do without it (the table and, for walls, the near map).
+    pub fn build_dense(&mut self, spec: &GridSpec) {
         let d = &mut self.dense;
         d.cell.clear();
         let live = self.cell_key.iter().filter(|&&k| k != PARKED).count();
@@ -273,10 +275,7 @@ impl CellGrid {
 
     /// Builds the map of cells that have an occupied cell among their 27, so that searches
     /// from far cells skip the 27 lookups (static grids in non-periodic domains).
-    /// A static grid keeps no [`DenseIndex`]: it is queried only near walls (1 % of the
-    /// bench block's search) and its box would cost 17 B per boundary particle there.
     pub fn build_near_map(&mut self) {
-        self.dense = DenseIndex::default();
         if self.cell_coord.is_empty() {
             return;
         }
@@ -555,6 +554,7 @@ mod tests {
             .collect();
         let mut grid = CellGrid::default();
         grid.build(&spec, &x);
+        grid.build_dense(&spec);
         assert!(
             !grid.dense.cell.is_empty(),
             "the slab's box is within the limit"
@@ -584,6 +584,7 @@ mod tests {
         let mut far = x.clone();
         far.push(Vec3::new(50.0, 50.0, 50.0));
         grid.build(&spec, &far);
+        grid.build_dense(&spec);
         assert!(
             grid.dense.cell.is_empty(),
             "a far point's box falls back to the table"

@@ -112,6 +112,7 @@ impl Neighbours {
         // Escaped particles are out of every model: parked, neither searched nor found.
         self.grid
             .build_parked(spec, x, |i| phase[i] == Phase::Escaped);
+        self.grid.build_dense(spec);
         // Rigid particles whose share is not known (frozen since the last search) mark their
         // cell: every rigid particle within reach of one recomputes its share. Particles
         // that are not rigid forget theirs (they may freeze later).
