@@ -53,42 +53,8 @@ pub const SUBSTEP_SAFETY: f64 = 0.5;
 /// flow step, which the run reports as an error instead of grinding on.
 pub const MAX_SUBSTEPS: u32 = 100_000;
 
-/// A conduction partner of a dynamic particle: another dynamic particle or a boundary
-/// particle, with the pair's gradient factor.
-#[derive(Clone, Copy)]
-enum Partner {
-    Dynamic(usize, f64),
-    Boundary(usize, f64),
-}
-
-/// Calls `f` for every conduction partner of dynamic particle i: its searched lists, and
-/// for a rigid particle also its static rigid and boundary partners.
-#[inline(always)]
-fn visit(
-    i: usize,
-    nb: &Neighbours,
-    p: &ParticleSet,
-    contacts: &RigidContacts,
-    index_of: &[u32],
-    mut f: impl FnMut(Partner),
-) {
-    let (js, gs) = nb.fluid.of(i);
-    for (&j, &gf) in js.iter().zip(gs) {
-        f(Partner::Dynamic(j as usize, gf));
-    }
-    if p.phase[i] != Phase::Fluid {
-        for c in contacts.rigid_of(p.id[i] as usize) {
-            f(Partner::Dynamic(
-                index_of[c.j as usize] as usize,
-                c.gf as f64,
-            ));
-        }
-    }
-    visit_boundary(i, nb, p, contacts, |k, gf| f(Partner::Boundary(k, gf)));
-}
-
-/// Calls `f` for the boundary partners alone of dynamic particle i (in the order [`visit`]
-/// gives them): (boundary index, gradient factor).
+/// Calls `f` for the boundary partners of dynamic particle i (its searched list, or a rigid
+/// particle's static one), in the rate pass's order: (boundary index, gradient factor).
 #[inline(always)]
 fn visit_boundary(
     i: usize,
@@ -351,13 +317,20 @@ impl Stage for Brookshaw1985 {
             let d_fluid = par::for_each_max(&mut self.rate, |i, r| {
                 let vi = vol(i);
                 let (mut dyn_rate, mut wall_rate, mut sub_rate, mut d) = (0.0, 0.0, 0.0, 0.0);
-                visit(i, nb, pr, contacts, index_of, |e| match e {
-                    Partner::Dynamic(j, gf) => {
-                        let kv = vol(j) * conductance(i, j) * gf;
+                // Every conduction partner: the searched lists, and a rigid particle's
+                // static ones. Plain loops: through a visiting closure (not inlined) every
+                // partner paid a call and four stores.
+                macro_rules! dynamic {
+                    ($j:expr, $gf:expr) => {{
+                        let j = $j;
+                        let kv = vol(j) * conductance(i, j) * $gf;
                         dyn_rate += kv * (t[i] - t[j]);
                         d -= kv;
-                    }
-                    Partner::Boundary(k, gf) => {
+                    }};
+                }
+                macro_rules! boundary {
+                    ($k:expr, $gf:expr) => {{
+                        let (k, gf) = ($k, $gf);
                         if let Some(tw) = walls[bwall[k] as usize] {
                             let kv = bvol[k] * (2.0 * gamma[i] * lambda[i]) * mirror(&x[i], k) * gf;
                             wall_rate += kv * (t[i] - tw);
@@ -367,8 +340,26 @@ impl Stage for Brookshaw1985 {
                             sub_rate += bvol[k] * kk * gf * (t[i] - tk);
                             d -= bvol[k] * kk * gf;
                         }
+                    }};
+                }
+                let (js, gs) = nb.fluid.of(i);
+                for (&j, &gf) in js.iter().zip(gs) {
+                    dynamic!(j as usize, gf);
+                }
+                if pr.phase[i] == Phase::Fluid {
+                    let (ks, gs) = nb.boundary.of(i);
+                    for (&k, &gf) in ks.iter().zip(gs) {
+                        boundary!(k as usize, gf);
                     }
-                });
+                } else {
+                    let id = pr.id[i] as usize;
+                    for c in contacts.rigid_of(id) {
+                        dynamic!(index_of[c.j as usize] as usize, c.gf as f64);
+                    }
+                    for c in contacts.boundary_of(id) {
+                        boundary!(c.j as usize, c.gf as f64);
+                    }
+                }
                 *r = [vi * (dyn_rate + wall_rate), vi * wall_rate, vi * sub_rate];
                 let c = mats[pr.material[i] as usize].enthalpy.slope(t[i]);
                 d * vi / (mass[i] * c)
