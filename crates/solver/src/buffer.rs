@@ -37,16 +37,6 @@ pub fn reserve_for<T>(v: &mut Vec<T>, n: usize) {
     }
 }
 
-/// Appends `value`, growing a full `v` by exactly `step` entries rather than doubling (for
-/// many small lists that gain an entry now and then).
-#[inline]
-pub fn push_growing_by<T>(v: &mut Vec<T>, value: T, step: usize) {
-    if v.len() == v.capacity() {
-        v.reserve_exact(step);
-    }
-    v.push(value);
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,10 +63,5 @@ mod tests {
         let mut w: Vec<u8> = Vec::with_capacity(4);
         reserve_for(&mut w, 3000);
         assert_eq!(w.capacity(), 3000);
-        let mut u: Vec<u8> = Vec::new();
-        for k in 0..9 {
-            push_growing_by(&mut u, k, 4);
-        }
-        assert_eq!((u.len(), u.capacity()), (9, 12));
     }
 }
