@@ -150,7 +150,11 @@ fn killed_run_resumes_bitwise_identically_from_the_older_checkpoint() {
 }
 
 /// Ctrl-C (SIGINT): a checkpoint, exit 130 and a message pointing at --resume; resumed, the
-/// run ends as if never stopped. A second interrupt exits at once, also with 130.
+/// run ends as if never stopped. The same signal delivered twice at once (as GNU `timeout`
+/// does) counts once: a checkpoint still. The kernel may merge two signals sent at once,
+/// so this part can pass without the window; the unit test
+/// `only_a_later_second_signal_exits_at_once` pins the window itself (a later second
+/// signal exits at once).
 #[test]
 fn interrupt_checkpoints_exits_130_and_resumes() {
     reference();
@@ -176,14 +180,26 @@ fn interrupt_checkpoints_exits_130_and_resumes() {
     assert_same_as_reference(&d);
 
     let d2 = scratch("interrupted-twice");
-    let mut child = run_args(&d2).arg("--no-checkpoints").spawn().unwrap();
-    wait_for(&mut child, "its first frame", || {
-        d2.join("frames/00000.vtu").exists()
+    let mut child = run_args(&d2)
+        .arg("--no-checkpoints")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for(&mut child, "its second frame", || {
+        d2.join("frames/00001.vtu").exists()
     });
     for _ in 0..2 {
         unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     }
-    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted at step"), "{err}");
+    assert_eq!(
+        checkpoints(&d2).len(),
+        1,
+        "a duplicate signal skipped the checkpoint: {err}"
+    );
 }
 
 /// A disk that fills during a checkpoint: exit 2 naming the file and the disk, no
