@@ -94,13 +94,6 @@ impl RigidContacts {
         }
     }
 
-    /// Heap held [B].
-    pub fn heap_bytes(&self) -> usize {
-        self.slot.capacity() * 4
-            + self.span.capacity() * std::mem::size_of::<Span>()
-            + self.arena.capacity() * std::mem::size_of::<Contact>()
-    }
-
     /// Places lists (`boundary`, then `rigid`) for `id` at the arena's end, with room to
     /// grow; any lists it had are left behind.
     pub(super) fn place(&mut self, id: usize, boundary: &[Contact], rigid: &[Contact]) {
