@@ -51,9 +51,11 @@ pub struct RigidContacts {
     /// Whether the slots and the arena follow the rigid particles' order ([`Self::rigidify`]
     /// restores it when the arena fills, and after a restore).
     pub(super) ordered: bool,
-    /// Reused by [`Self::rigidify`]: the freezing particles and one's rigid partners.
+    /// Reused by [`Self::rigidify`]: the freezing particles, and one's rigid and wall
+    /// partners.
     pub(super) new: Vec<usize>,
     pub(super) mine: Vec<Contact>,
+    pub(super) boundary: Vec<Contact>,
 }
 
 /// A rigid list gains one entry per partner that freezes later: a full list moves to the

@@ -35,7 +35,7 @@ impl RigidContacts {
                     .is_some_and(|ts| p.temperature[i] < ts)
         }));
         let mut mine = std::mem::take(&mut self.mine);
-        let mut boundary = Vec::new();
+        let mut boundary = std::mem::take(&mut self.boundary);
         for &i in &new {
             let id = p.id[i] as usize;
             mine.clear();
@@ -70,7 +70,7 @@ impl RigidContacts {
             p.v[i] = crate::Vec3::zeros();
         }
         let frozen = new.len();
-        (self.new, self.mine) = (new, mine);
+        (self.new, self.mine, self.boundary) = (new, mine, boundary);
         // New and moved lists sit at the end, out of the particles' order, until the
         // headroom is spent; a restored arena is in id order.
         if !self.ordered {
