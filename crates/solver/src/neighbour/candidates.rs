@@ -125,7 +125,8 @@ impl Candidates {
                 cz[c] = p.z;
                 cid[c] = j;
                 cwt[c] = wt[j as usize];
-                m += (d.norm_squared() < cull && keep(j)) as usize;
+                // `&`, not `&&`: a branch on the cull mispredicts about half the time.
+                m += ((d.norm_squared() < cull) & keep(j)) as usize;
             }};
         }
         for &nc in row {
