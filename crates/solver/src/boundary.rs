@@ -40,6 +40,10 @@ pub struct BoundarySet {
     grid: CellGrid,
 }
 
+/// At most this many cells per wall particle in the dense index of the walls' grid (see
+/// [`CellGrid::build_dense_within`]): 4 B per particle at most.
+const STATIC_DENSE_CELLS_PER_POINT: usize = 1;
+
 impl BoundarySet {
     /// Boundary particles at `x` (belonging to walls `wall`) with volumes `volume`: `Some(V)`
     /// keeps V (lattice walls), `None` computes the Akinci 2012 volume.
@@ -75,6 +79,10 @@ impl BoundarySet {
             .enumerate()
             .map(|(i, v)| v.unwrap_or_else(|| akinci[i]))
             .collect();
+        // Row lookups by loads instead of hash probes where the walls fill their box (a
+        // plate, a substrate block; not a hollow box), for 4 B a cell: they were 6 % of the
+        // build-up, whose every run sits on the plate.
+        grid.build_dense_within(spec, STATIC_DENSE_CELLS_PER_POINT);
         // Static: no (key, index) entries are needed (index = sorted position), and runs
         // far from every wall skip the lookups.
         grid.release_index();
@@ -107,5 +115,42 @@ impl BoundarySet {
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
         self.volume.capacity() * 8 + self.wall.capacity() * 2 + self.grid.heap_bytes()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::KernelKind;
+    use crate::sampling;
+
+    /// A plate (the build-up's wall, a substrate block) fills its box: its grid answers rows
+    /// from the dense index. A hollow box (the benchmark's) would need 4 cells a particle:
+    /// it keeps the hash table.
+    #[test]
+    fn plates_get_the_dense_index_hollow_boxes_do_not() {
+        let (s, h) = (0.05, 0.1);
+        let domain = Domain {
+            min: Vec3::new(-1.0, -1.0, -1.0),
+            max: Vec3::new(13.0, 13.0, 7.0),
+            periodic: [false; 3],
+        };
+        let spec = GridSpec::new(&domain, h).unwrap();
+        let kernel = Kernel::new(KernelKind::CubicSpline, h);
+        let set = |x: Vec<Vec3>| {
+            let n = x.len();
+            BoundarySet::new(
+                x,
+                vec![0; n],
+                vec![Some(s * s * s); n],
+                &spec,
+                &domain,
+                &kernel,
+            )
+        };
+        let plate = sampling::block(Vec3::zeros(), Vec3::new(3.0, 3.0, 3.0 * s), s);
+        assert!(set(plate).grid().has_dense_index());
+        let hollow = sampling::box_walls(Vec3::zeros(), Vec3::new(3.0, 3.0, 1.5), s, 1, false);
+        assert!(!set(hollow.x).grid().has_dense_index());
     }
 }

@@ -233,10 +233,20 @@ impl CellGrid {
         self.dense.cell.clear();
     }
 
+    /// Whether row lookups go through the [`DenseIndex`] (else the hash table).
+    pub fn has_dense_index(&self) -> bool {
+        !self.dense.cell.is_empty()
+    }
+
     /// Fills the [`DenseIndex`] where it applies (see there), else leaves it empty: for a
     /// grid rebuilt and queried every step (the dynamic particles'). Call after a build;
     /// static and temporary grids do without it (the table and, for walls, the near map).
     pub fn build_dense(&mut self, spec: &GridSpec) {
+        self.build_dense_within(spec, DENSE_CELLS_PER_POINT);
+    }
+
+    /// [`CellGrid::build_dense`] where the box holds at most `per_point` cells per point.
+    pub fn build_dense_within(&mut self, spec: &GridSpec, per_point: usize) {
         let d = &mut self.dense;
         d.cell.clear();
         let live = self.cell_key.iter().filter(|&&k| k != PARKED).count();
@@ -259,7 +269,7 @@ impl CellGrid {
             .try_fold(1usize, |m, &v| m.checked_mul(v as usize));
         let points = self.sorted.len().max(1024);
         match cells {
-            Some(cells) if cells <= DENSE_CELLS_PER_POINT * points => {
+            Some(cells) if cells <= per_point * points => {
                 (d.lo, d.dims) = (lo, dims);
                 crate::buffer::resize_exact(&mut d.cell, cells, u32::MAX);
                 d.cell.fill(u32::MAX);
