@@ -280,10 +280,15 @@ impl Stage for Weiler2018 {
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
                                 let b = row_of_j(j);
-                                if !$all && b == u32::MAX {
-                                    continue;
-                                }
-                                let b = b as usize;
+                                // A partner without a row (rigid) adds exactly nothing: its
+                                // row is taken as a's own, so x_a - x_b is zero (kx, a sum
+                                // from +0, is never -0: adding +-0 leaves it as it is). No
+                                // branch: rigid and fluid partners mix near the splat.
+                                let b = if !$all && b == u32::MAX {
+                                    a
+                                } else {
+                                    b as usize
+                                };
                                 let d = delta(&pi, &p.x[j]);
                                 kx += d * (coeff_j(i, j, a, b, gf, &d) * d.dot(&(xi - x[b])));
                             }
@@ -295,12 +300,15 @@ impl Stage for Weiler2018 {
                             for (&j, &gf) in js.iter().zip(gs) {
                                 let j = j as usize;
                                 let b = row_of_j(j);
-                                if !$all && b == u32::MAX {
-                                    continue;
-                                }
-                                let b = b as usize;
+                                // As above, with c_ij = 0: the sums add +-0 (no branch).
+                                let none = !$all && b == u32::MAX;
+                                let b = if none { a } else { b as usize };
                                 let d = delta(&pi, &p.x[j]);
-                                let c = coeff_j(i, j, a, b, gf, &d);
+                                let c = if none {
+                                    0.0
+                                } else {
+                                    coeff_j(i, j, a, b, gf, &d)
+                                };
                                 kx += d * (c * d.dot(&(xi - x[b])));
                                 let cd = d * c;
                                 s[0] += cd.x * d.x;
