@@ -48,9 +48,13 @@ pub struct Brackbill1992 {
     pub density: Vec<f64>,
     /// The flat-surface delta integral of the kernel ([`flat_surface_delta`]).
     pub delta_1: f64,
-    /// Whether |g_i| h exceeds the surface threshold.
+    /// Whether |g_i| h exceeds the surface threshold (for the smoothing); then whether the
+    /// smoothed normal does, i.e. whether the particle has a unit normal.
     above: Vec<bool>,
     m: Vec<Vec3>,
+    /// Per particle: the unit normal m_i / |m_i| (zero: none), once per step instead of
+    /// once per pair.
+    unit: Vec<Vec3>,
 }
 
 /// Integral of |m| across a flat free surface of the lattice of spacing h / 2 [-]: the sum
@@ -108,6 +112,7 @@ impl Brackbill1992 {
             delta_1: flat_surface_delta(kernel),
             above: Vec::new(),
             m: Vec::new(),
+            unit: Vec::new(),
         }
     }
 }
@@ -172,10 +177,15 @@ impl Stage for Brackbill1992 {
             *m = acc / wsum;
         });
         let m = &self.m;
-        let unit = |i: usize| -> Option<Vec3> {
+        // `above` now marks the particles with a unit normal (a surface particle's).
+        crate::buffer::resize_exact(&mut self.unit, p.live(), Vec3::zeros());
+        par::for_each2(&mut self.unit, &mut self.above, |i, u, has| {
             let n = m[i].norm();
-            (p.phase[i] == Phase::Fluid && n * h > NORMAL_THRESHOLD).then(|| m[i] / n)
-        };
+            *has = p.phase[i] == Phase::Fluid && n * h > NORMAL_THRESHOLD;
+            *u = if *has { m[i] / n } else { Vec3::zeros() };
+        });
+        let (units, has) = (&self.unit, &self.above);
+        let unit = |i: usize| -> Option<Vec3> { has[i].then(|| units[i]) };
         let sigma = &self.sigma;
         let delta_1 = self.delta_1;
         par::for_each(ctx.accel, |i, a| {
