@@ -80,8 +80,8 @@ impl BoundarySet {
             .map(|(i, v)| v.unwrap_or_else(|| akinci[i]))
             .collect();
         // Row lookups by loads instead of hash probes where the walls fill their box (a
-        // plate, a substrate block; not a hollow box), for 4 B a cell: they were 6 % of the
-        // build-up, whose every run sits on the plate.
+        // plate, a substrate block; not a hollow box), for 4 B a cell: the probes were 6 %
+        // of the smoke build-up, whose every run sits on the plate.
         grid.build_dense_within(spec, STATIC_DENSE_CELLS_PER_POINT);
         // Static: no (key, index) entries are needed (index = sorted position), and runs
         // far from every wall skip the lookups.

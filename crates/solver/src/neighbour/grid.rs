@@ -239,8 +239,9 @@ impl CellGrid {
     }
 
     /// Fills the [`DenseIndex`] where it applies (see there), else leaves it empty: for a
-    /// grid rebuilt and queried every step (the dynamic particles'). Call after a build;
-    /// static and temporary grids do without it (the table and, for walls, the near map).
+    /// grid rebuilt and queried every step (the dynamic particles'). Call after a build.
+    /// The walls' static grid takes a stricter limit ([`CellGrid::build_dense_within`]);
+    /// temporary grids do without it.
     pub fn build_dense(&mut self, spec: &GridSpec) {
         self.build_dense_within(spec, DENSE_CELLS_PER_POINT);
     }
