@@ -1,10 +1,10 @@
 //! The inner loop of the neighbour search. Consecutive particles mostly share a cell
 //! (Z-order), so the points of the 27 cells around that cell are gathered once per run into
 //! contiguous coordinate arrays, keeping only those within the support of the box around
-//! the run's particles. Each particle of the run then scans them branch-free (four at a
-//! time with AVX2, `hits_avx2`): every candidate is written to the hit arrays and the hit
-//! count advances only when it lies within the support. Kernel values are evaluated for the
-//! hits alone, in one vectorised loop.
+//! the run's particles (four at a time with AVX2, `gather_avx2`). Each particle of the run
+//! then scans them branch-free (four at a time with AVX2, `hits_avx2`): every candidate is
+//! written to the hit arrays and the hit count advances only when it lies within the
+//! support. Kernel values are evaluated for the hits alone, in one vectorised loop.
 //!
 //! Each thread keeps three candidate sets per run: every point (for fluid particles), the
 //! fluid points only (a rigid particle's list and moving share), and the rigid points only
@@ -95,7 +95,7 @@ impl Candidates {
             .filter(|&&c| c != u32::MAX)
             .map(|&c| grid.cell_points(c).0.len())
             .sum();
-        self.reserve(total);
+        self.reserve(total + 3);
         if total == 0 {
             self.len = 0;
             return;
@@ -104,44 +104,66 @@ impl Candidates {
             Some((lo, hi)) => (lo, hi, h2),
             None => (Vec3::zeros(), Vec3::zeros(), f64::INFINITY),
         };
-        // The outputs sliced to one length, so that one bound covers them all.
-        let (cx, cy, cz) = (
-            &mut self.x[..total],
-            &mut self.y[..total],
-            &mut self.z[..total],
-        );
-        let (cid, cwt) = (&mut self.id[..total], &mut self.wt[..total]);
         let mut m = 0usize;
-        // Squared distance from the run's box; every point is written, and kept (m
-        // advances) only within the support. m <= written < total.
-        // (A macro: as a closure called from two loops it is not inlined, 6 % of the search.)
-        macro_rules! put {
-            ($p:expr, $j:expr) => {{
-                let (p, j): (&Vec3, u32) = ($p, $j);
-                let d = (lo - p).sup(&(p - hi)).sup(&Vec3::zeros());
-                let c = m.min(total - 1);
-                cx[c] = p.x;
-                cy[c] = p.y;
-                cz[c] = p.z;
-                cid[c] = j;
-                cwt[c] = wt[j as usize];
-                // `&`, not `&&`: a branch on the cull mispredicts about half the time.
-                m += ((d.norm_squared() < cull) & keep(j)) as usize;
-            }};
-        }
-        for &nc in row {
-            if nc == u32::MAX {
-                continue;
+        // Four points at a time where AVX2 is compiled in (3 slots of slack past the points).
+        #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+        {
+            let mut out = super::gather_avx2::Out {
+                x: &mut self.x[..total + 3],
+                y: &mut self.y[..total + 3],
+                z: &mut self.z[..total + 3],
+                id: &mut self.id[..total + 3],
+                wt: &mut self.wt[..total + 3],
+            };
+            let mut written = 0usize;
+            for &nc in row.iter().filter(|&&nc| nc != u32::MAX) {
+                let (xs, start, ids) = grid.cell_points(nc);
+                let b = (&lo, &hi, cull);
+                m = super::gather_avx2::cell(xs, start, ids, wt, b, &keep, &mut out, m, written);
+                written += xs.len();
             }
-            // Points stored in index order (the dynamic grid) or through their ids.
-            let (xs, start, ids) = grid.cell_points(nc);
-            if ids.is_empty() {
-                for (k, p) in xs.iter().enumerate() {
-                    put!(p, start + k as u32);
+        }
+        // One at a time elsewhere: the outputs sliced to one length, so that one bound
+        // covers them all. Every point is written, and kept (m advances) only within the
+        // support of the box; m <= written < total.
+        #[cfg(not(all(target_arch = "x86_64", target_feature = "avx2")))]
+        {
+            let (cx, cy, cz) = (
+                &mut self.x[..total],
+                &mut self.y[..total],
+                &mut self.z[..total],
+            );
+            let (cid, cwt) = (&mut self.id[..total], &mut self.wt[..total]);
+            // (A macro: as a closure called from two loops it is not inlined, 6 % of the
+            // search.)
+            macro_rules! put {
+                ($p:expr, $j:expr) => {{
+                    let (p, j): (&Vec3, u32) = ($p, $j);
+                    let d = (lo - p).sup(&(p - hi)).sup(&Vec3::zeros());
+                    let c = m.min(total - 1);
+                    cx[c] = p.x;
+                    cy[c] = p.y;
+                    cz[c] = p.z;
+                    cid[c] = j;
+                    cwt[c] = wt[j as usize];
+                    // `&`, not `&&`: a branch on the cull mispredicts about half the time.
+                    m += ((d.norm_squared() < cull) & keep(j)) as usize;
+                }};
+            }
+            for &nc in row {
+                if nc == u32::MAX {
+                    continue;
                 }
-            } else {
-                for (p, &(_, j)) in xs.iter().zip(ids) {
-                    put!(p, j);
+                // Points stored in index order (the static grid) or through their ids.
+                let (xs, start, ids) = grid.cell_points(nc);
+                if ids.is_empty() {
+                    for (k, p) in xs.iter().enumerate() {
+                        put!(p, start + k as u32);
+                    }
+                } else {
+                    for (p, &(_, j)) in xs.iter().zip(ids) {
+                        put!(p, j);
+                    }
                 }
             }
         }
@@ -320,7 +342,73 @@ mod tests {
             .collect()
     }
 
+    /// The gather's candidates, (x, y, z, index, weight) bits in slot order.
+    fn gathered(c: &Candidates) -> Vec<(u64, u64, u64, u32, u64)> {
+        (0..c.len)
+            .map(|k| {
+                (
+                    c.x[k].to_bits(),
+                    c.y[k].to_bits(),
+                    c.z[k].to_bits(),
+                    c.id[k],
+                    c.wt[k].to_bits(),
+                )
+            })
+            .collect()
+    }
+
     proptest! {
+        /// The gather (AVX2 where compiled in) keeps, in grid order, exactly the points of
+        /// the row's cells within the cull of the run's box that pass `keep`, on a grid with
+        /// its (key, index) entries and on a released one, for every cell size mod 4.
+        #[test]
+        fn gather_keeps_the_oracles_points(
+            n in 0usize..400,
+            seed in 0u64..1000,
+            centre in 0usize..160,
+            every in 1u32..4,
+            released in any::<bool>(),
+        ) {
+            use crate::rng::SplitMix64;
+            use super::super::{CellGrid, GridSpec};
+            let h = 0.25;
+            let domain = Domain {
+                min: Vec3::new(-10.0, -10.0, -10.0),
+                max: Vec3::new(10.0, 10.0, 10.0),
+                periodic: [false; 3],
+            };
+            let spec = GridSpec::new(&domain, h).unwrap();
+            let mut rng = SplitMix64(seed);
+            let mut x: Vec<Vec3> = (0..n).map(|_| Vec3::new(rng.unit(), rng.unit(), rng.unit())).collect();
+            let mut grid = CellGrid::default();
+            grid.build(&spec, &x);
+            if released {
+                // Stored in sorted order, as the walls are: point index = sorted position.
+                x = grid.z_order().map(|i| x[i as usize]).collect();
+                grid.build(&spec, &x);
+                grid.release_index();
+            }
+            let wt: Vec<f64> = (0..n).map(|j| 1.0 + j as f64).collect();
+            let xi = x.get(centre).copied().unwrap_or(Vec3::new(0.5, 0.5, 0.5));
+            let row = grid.neighbour_row(&spec, spec.cell(&xi));
+            let (lo, hi) = (xi - Vec3::new(0.05, 0.1, 0.0), xi + Vec3::new(0.1, 0.0, 0.07));
+            let keep = |j: u32| j.is_multiple_of(every);
+            let mut want = Vec::new();
+            for &c in row.iter().filter(|&&c| c != u32::MAX) {
+                let (xs, start, ids) = grid.cell_points(c);
+                for (k, p) in xs.iter().enumerate() {
+                    let j = if ids.is_empty() { start + k as u32 } else { ids[k].1 };
+                    let d = (lo - p).sup(&(p - hi)).sup(&Vec3::zeros());
+                    if d.norm_squared() < h * h && keep(j) {
+                        want.push((p.x.to_bits(), p.y.to_bits(), p.z.to_bits(), j, wt[j as usize].to_bits()));
+                    }
+                }
+            }
+            let mut c = Candidates::default();
+            c.gather(&grid, &row, &wt, Some((lo, hi)), h * h, keep);
+            prop_assert_eq!(gathered(&c), want);
+        }
+
         /// Both hit loops (AVX2 where compiled in, and the portable one) give the oracle's
         /// hits, in order, with bitwise its squared distances, for every count mod 4 and
         /// candidates on the support (r^2 = h^2 exactly is not a hit).

@@ -8,9 +8,9 @@ use crate::Vec3;
 use std::arch::x86_64::*;
 
 /// For each 4-bit hit mask: the 32-bit lanes that move the hits' doubles to the front.
-const PERM_F64: [[i32; 8]; 16] = lanes::<8>();
+pub(super) const PERM_F64: [[i32; 8]; 16] = lanes::<8>();
 /// For each 4-bit hit mask: the lanes that move the hits' u32 slots to the front.
-const PERM_U32: [[i32; 4]; 16] = lanes::<4>();
+pub(super) const PERM_U32: [[i32; 4]; 16] = lanes::<4>();
 
 /// The permutation tables: W = 8 for doubles (two 32-bit lanes each), 4 for u32.
 const fn lanes<const W: usize>() -> [[i32; W]; 16] {

@@ -12,6 +12,8 @@
 
 mod candidates;
 mod fill;
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod gather_avx2;
 pub mod grid;
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod hits_avx2;
