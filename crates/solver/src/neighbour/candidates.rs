@@ -90,11 +90,22 @@ impl Candidates {
         h2: f64,
         keep: impl Fn(u32) -> bool,
     ) {
-        let total: usize = row
-            .iter()
-            .filter(|&&c| c != u32::MAX)
-            .map(|&c| grid.cell_points(c).0.len())
-            .sum();
+        // The row's cells as spans of sorted positions, a cell that follows the last one
+        // in sorted order merged into its span (the same points in the same order, in
+        // fewer and longer runs: cells hold two points on average in a thin splat).
+        let mut spans = [(0u32, 0u32); 27];
+        let (mut ns, mut total) = (0usize, 0usize);
+        for &c in row.iter().filter(|&&c| c != u32::MAX) {
+            let (a, b) = grid.cell_span(c);
+            total += (b - a) as usize;
+            if ns > 0 && spans[ns - 1].1 == a {
+                spans[ns - 1].1 = b;
+            } else {
+                spans[ns] = (a, b);
+                ns += 1;
+            }
+        }
+        let spans = &spans[..ns];
         self.reserve(total + 3);
         if total == 0 {
             self.len = 0;
@@ -116,8 +127,8 @@ impl Candidates {
                 wt: &mut self.wt[..total + 3],
             };
             let mut written = 0usize;
-            for &nc in row.iter().filter(|&&nc| nc != u32::MAX) {
-                let (xs, start, ids) = grid.cell_points(nc);
+            for &(a, b) in spans {
+                let (xs, start, ids) = grid.span_points(a, b);
                 let b = (&lo, &hi, cull);
                 m = super::gather_avx2::cell(xs, start, ids, wt, b, &keep, &mut out, m, written);
                 written += xs.len();
@@ -150,12 +161,9 @@ impl Candidates {
                     m += ((d.norm_squared() < cull) & keep(j)) as usize;
                 }};
             }
-            for &nc in row {
-                if nc == u32::MAX {
-                    continue;
-                }
+            for &(a, b) in spans {
                 // Points stored in index order (the static grid) or through their ids.
-                let (xs, start, ids) = grid.cell_points(nc);
+                let (xs, start, ids) = grid.span_points(a, b);
                 if ids.is_empty() {
                     for (k, p) in xs.iter().enumerate() {
                         put!(p, start + k as u32);

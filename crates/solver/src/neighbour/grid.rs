@@ -373,8 +373,21 @@ impl CellGrid {
     /// sorted position s is s.
     #[inline]
     pub fn cell_points(&self, c: u32) -> (&[Vec3], u32, &[(u64, u32)]) {
+        let (a, b) = self.cell_span(c);
+        self.span_points(a, b)
+    }
+
+    /// The sorted positions a..b of cell `c`'s points.
+    #[inline]
+    pub fn cell_span(&self, c: u32) -> (u32, u32) {
         let c = c as usize;
-        let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+        (self.cell_start[c], self.cell_start[c + 1])
+    }
+
+    /// [`CellGrid::cell_points`] for the sorted positions a..b (of one or more cells).
+    #[inline]
+    pub fn span_points(&self, a: u32, b: u32) -> (&[Vec3], u32, &[(u64, u32)]) {
+        let (a, b) = (a as usize, b as usize);
         let ids = if self.sorted.is_empty() {
             &[][..]
         } else {
