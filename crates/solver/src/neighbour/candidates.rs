@@ -129,8 +129,10 @@ impl Candidates {
             let mut written = 0usize;
             for &(a, b) in spans {
                 let (xs, start, ids) = grid.span_points(a, b);
-                let b = (&lo, &hi, cull);
-                m = super::gather_avx2::cell(xs, start, ids, wt, b, &keep, &mut out, m, written);
+                let bounds = (&lo, &hi, cull);
+                m = super::gather_avx2::span(
+                    xs, start, ids, wt, bounds, &keep, &mut out, m, written,
+                );
                 written += xs.len();
             }
         }

@@ -1,9 +1,9 @@
-//! The gather's loop with AVX2: four points of a cell at a time, moved from the cell's
+//! The gather's loop with AVX2: four points of a span of cells at a time, moved from the
 //! packed (x, y, z) triples into three coordinate vectors, culled by their distance to the
 //! run's box, and the kept ones packed to the front of the candidate arrays by the
 //! permutations of `hits_avx2` (every lane is written; the count advances by the kept
-//! ones). The candidates and their order are the scalar loop's; the last points of a cell
-//! are left to it.
+//! ones). The last points of a span go through a padded block with the spare lanes masked
+//! out. The candidates and their order are the scalar loop's.
 
 use super::hits_avx2::{PERM_F64, PERM_U32};
 use crate::Vec3;
@@ -18,15 +18,14 @@ pub(super) struct Out<'a> {
     pub wt: &'a mut [f64],
 }
 
-/// Gathers the points `xs` of one cell (point index `start + k`, or `ids[k].1` where `ids`
-/// is not empty; weights `wt`) whose squared distance to the box `lo`..`hi` is below `cull`
-/// and whose index passes `keep`, to `out` from slot `m`, with `written` points written
-/// before (so `m <= written`); `out`'s arrays hold 3 slots of slack past the gather's
-/// points (`written + xs.len() + 3 <= len`). Returns the new `m`. The last `xs.len() % 4`
-/// points go through a padded block whose spare lanes are masked out.
+/// Gathers the points `xs` of one span of cells (point index `start + k`, or `ids[k].1`
+/// where `ids` is not empty; weights `wt`) whose squared distance to the box `lo`..`hi` is
+/// below `cull` and whose index passes `keep`, to `out` from slot `m`, with `written`
+/// points written before (so `m <= written`); `out`'s arrays hold 3 slots of slack past
+/// the gather's points (`written + xs.len() + 3 <= len`). Returns the new `m`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-pub(super) fn cell(
+pub(super) fn span(
     xs: &[Vec3],
     start: u32,
     ids: &[(u64, u32)],
