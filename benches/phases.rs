@@ -66,6 +66,7 @@ fn apply(solver: &Solver, stage: &mut dyn Stage, particles: &mut ParticleSet, ac
         neighbours: solver.neighbours(),
         kernel: solver.kernel(),
         domain: solver.domain(),
+        scratch: &mut Default::default(),
         dt: DT,
         time: solver.time(),
     };

@@ -15,6 +15,12 @@
 //! reallocations rare.
 
 /// Entries of spare capacity that are never worth a reallocation.
+/// Bytes a vector holds (its capacity, not its length).
+#[inline]
+pub fn bytes<T>(v: &Vec<T>) -> usize {
+    v.capacity() * size_of::<T>()
+}
+
 pub const SHRINK_FLOOR: usize = 4096;
 
 /// Resizes `v` to `n` (new entries `value`), fitting the capacity to `n` ([`reserve_for`]).

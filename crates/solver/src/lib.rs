@@ -16,6 +16,7 @@ pub mod pipeline;
 pub mod rng;
 pub mod rough_surface;
 pub mod sampling;
+pub mod scratch;
 pub mod stage;
 pub mod state;
 pub mod substrate;

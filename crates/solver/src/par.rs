@@ -56,6 +56,39 @@ pub fn for_each_sum<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + S
     partial.iter().sum()
 }
 
+/// Like [`for_each2`], and returns the two sums of the pairs `f` returns, each combined in
+/// the fixed order of [`for_each_sum`] (bitwise two separate such sums, in one pass).
+pub fn for_each2_sum2<A: Send, B: Send>(
+    a: &mut [A],
+    b: &mut [B],
+    f: impl Fn(usize, &mut A, &mut B) -> (f64, f64) + Sync,
+) -> (f64, f64) {
+    assert_eq!(
+        a.len(),
+        b.len(),
+        "for_each2_sum2 needs slices of one length"
+    );
+    let partial: Vec<(f64, f64)> = a
+        .par_chunks_mut(CHUNK)
+        .zip(b.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(|(c, (ca, cb))| {
+            let base = c * CHUNK;
+            let (mut s, mut t) = (0.0, 0.0);
+            for (k, (x, y)) in ca.iter_mut().zip(cb.iter_mut()).enumerate() {
+                let (u, v) = f(base + k, x, y);
+                s += u;
+                t += v;
+            }
+            (s, t)
+        })
+        .collect();
+    (
+        partial.iter().map(|p| p.0).sum(),
+        partial.iter().map(|p| p.1).sum(),
+    )
+}
+
 /// Like [`for_each`], and returns the maximum of the values `f` returns (NaN propagates).
 pub fn for_each_max<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) -> f64 + Sync) -> f64 {
     out.par_chunks_mut(CHUNK)
@@ -112,6 +145,34 @@ fn nan_max(a: f64, b: f64) -> f64 {
     }
 }
 
+/// `out[k] = f(a[js[k]], b[js[k]], k)` for every k, in a loop without bounds checks so that
+/// the compiler vectorises it with gathers (a per-pair coefficient from two per-particle
+/// fields: XSPH's 2 m_j / (rho_i + rho_j) W_ij). Panics if an index is out of range.
+#[inline]
+pub fn gather_pairs(
+    js: &[u32],
+    a: &[f64],
+    b: &[f64],
+    out: &mut [f64],
+    f: impl Fn(f64, f64, usize) -> f64,
+) {
+    let n = js.len();
+    assert!(out.len() >= n);
+    let len = a.len().min(b.len());
+    let max = js.iter().copied().max().unwrap_or(0) as usize;
+    assert!(
+        n == 0 || max < len,
+        "gather_pairs: index {max} out of {len}"
+    );
+    for k in 0..n {
+        // SAFETY: k < n <= out.len(), and every js[k] <= max < a.len(), b.len() (checked).
+        unsafe {
+            let j = *js.get_unchecked(k) as usize;
+            *out.get_unchecked_mut(k) = f(*a.get_unchecked(j), *b.get_unchecked(j), k);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -145,5 +206,26 @@ mod tests {
     fn max_propagates_nan() {
         assert!(max(10_000, |i| if i == 7777 { f64::NAN } else { i as f64 }).is_nan());
         assert_eq!(max(10_000, |i| i as f64), 9999.0);
+    }
+
+    #[test]
+    fn gathered_pairs_are_the_indexed_ones() {
+        let (a, b): (Vec<f64>, Vec<f64>) =
+            (0..50).map(|i| (i as f64, 1.0 / (1.0 + i as f64))).unzip();
+        let js: Vec<u32> = (0..37).map(|k| (k * 7 % 50) as u32).collect();
+        let mut out = vec![0.0; 40];
+        gather_pairs(&js, &a, &b, &mut out, |x, y, k| x / (1.0 + y) + k as f64);
+        for (k, &j) in js.iter().enumerate() {
+            let j = j as usize;
+            assert_eq!(out[k], a[j] / (1.0 + b[j]) + k as f64);
+        }
+        assert!(out[js.len()..].iter().all(|&o| o == 0.0));
+    }
+
+    #[test]
+    #[should_panic(expected = "out of")]
+    fn gathered_pairs_check_their_indices() {
+        let mut out = vec![0.0; 2];
+        gather_pairs(&[0, 3], &[1.0; 3], &[1.0; 4], &mut out, |x, _, _| x);
     }
 }

@@ -172,6 +172,8 @@ pub struct Solver {
     stages: Vec<Box<dyn Stage>>,
     scratch: dfsph::Scratch,
     accel: Vec<Vec3>,
+    /// The stages' shared vector buffers.
+    stage_scratch: crate::scratch::Vec3Pool,
     permute_scratch: PermuteScratch,
     perm: Vec<u32>,
     time: f64,
@@ -215,6 +217,7 @@ impl Solver {
             stages: Vec::new(),
             scratch: dfsph::Scratch::default(),
             accel: Vec::new(),
+            stage_scratch: Default::default(),
             permute_scratch: PermuteScratch::default(),
             perm: Vec::new(),
             time: 0.0,
@@ -226,6 +229,8 @@ impl Solver {
             times: PhaseTimes::default(),
             trace: None,
         };
+        // Exact capacities: arrays grown by pushes hold up to twice their particles.
+        s.particles.shrink_to_fit();
         s.reorder();
         s.refresh();
         Ok(s)
@@ -291,13 +296,18 @@ impl Solver {
         &self.neighbours
     }
 
-    /// Bytes held by the solver's buffers (particles, walls, lists, scratch).
+    /// Bytes held by the solver's buffers (particles, walls, substrate, lists, stages' scratch).
     pub fn heap_bytes(&self) -> usize {
         let n = self.particles.x.capacity();
-        n * (3 * 24 + 7 * 8 + 2 + 1 + 4)
+        // Particle fields (x, v; nine reals; material, phase, id) and the permutation's
+        // narrow scratch (its wide buffers are lent: see `reorder`).
+        n * (2 * 24 + 9 * 8 + 2 + 1 + 4 + 2 + 1 + 4)
             + self.boundary.heap_bytes()
             + self.neighbours.heap_bytes()
             + (self.scratch.alpha.capacity() * 2 + self.accel.capacity() * 3) * 8
+            + self.substrate.as_ref().map_or(0, |s| s.heap_bytes())
+            + self.stage_scratch.heap_bytes()
+            + self.stages.iter().map(|s| s.heap_bytes()).sum::<usize>()
     }
 
     /// The next reorder's order from the last search's grid: its particles in Z-order
@@ -332,8 +342,15 @@ impl Solver {
             perm.extend(self.search_order());
             self.perm = perm;
         }
-        self.particles
-            .permute(&self.perm, &mut self.permute_scratch);
+        // The permutation's two widest scratch buffers are lent by buffers that are dead
+        // here: the accelerations (reset before the Force slot) and the kernel sums (the
+        // search that follows every reorder recomputes them). 32 B a particle less held.
+        let s = &mut self.permute_scratch;
+        std::mem::swap(&mut s.v3, &mut self.accel);
+        std::mem::swap(&mut s.f, &mut self.neighbours.kernel_sum);
+        self.particles.permute(&self.perm, s);
+        std::mem::swap(&mut s.v3, &mut self.accel);
+        std::mem::swap(&mut s.f, &mut self.neighbours.kernel_sum);
         self.particles.park_escaped_tail();
         let live = self.particles.live();
         self.neighbours.permute_rigid_shares(&self.perm[..live]);
@@ -570,6 +587,7 @@ impl Solver {
                 neighbours: &self.neighbours,
                 kernel: &self.kernel,
                 domain: &self.domain,
+                scratch: &mut self.stage_scratch,
                 dt,
                 time: self.time,
             };

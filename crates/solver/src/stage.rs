@@ -39,6 +39,9 @@ pub struct StageContext<'a> {
     pub kernel: &'a Kernel,
     /// The domain (use [`Domain::delta`] for pair vectors).
     pub domain: &'a Domain,
+    /// Per-particle vector buffers to borrow for this `apply` and give back
+    /// ([`crate::scratch::Vec3Pool`]), shared by the stages.
+    pub scratch: &'a mut crate::scratch::Vec3Pool,
     /// This step's time step [s].
     pub dt: f64,
     /// Time at the start of this step [s].
@@ -68,6 +71,12 @@ pub trait Stage: Send {
     fn slot(&self) -> Slot;
     /// Applies the model for one step.
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError>;
+
+    /// Bytes of the buffers the stage keeps between steps (its per-particle scratch), for
+    /// [`crate::pipeline::Solver::heap_bytes`].
+    fn heap_bytes(&self) -> usize {
+        0
+    }
 
     /// The largest stable time step of an explicit model [s] for lattice spacing `spacing`
     /// [m] (None: no limit). The solver takes the smallest of these and the CFL step.

@@ -93,12 +93,9 @@ impl ParticleSet {
             .count();
     }
 
-    /// Reserves room for exactly `extra` more particles in every field (adding a droplet
-    /// without doubling every array).
-    pub fn reserve_exact(&mut self, extra: usize) {
-        self.x.reserve_exact(extra);
-        self.v.reserve_exact(extra);
-        for f in [
+    /// The nine real fields.
+    fn reals_mut(&mut self) -> [&mut Vec<f64>; 9] {
+        [
             &mut self.mass,
             &mut self.rest_volume,
             &mut self.rest_density,
@@ -108,12 +105,32 @@ impl ParticleSet {
             &mut self.kappa_v,
             &mut self.enthalpy,
             &mut self.temperature,
-        ] {
+        ]
+    }
+
+    /// Reserves room for exactly `extra` more particles in every field (adding a droplet
+    /// without doubling every array).
+    pub fn reserve_exact(&mut self, extra: usize) {
+        self.x.reserve_exact(extra);
+        self.v.reserve_exact(extra);
+        for f in self.reals_mut() {
             f.reserve_exact(extra);
         }
         self.material.reserve_exact(extra);
         self.phase.reserve_exact(extra);
         self.id.reserve_exact(extra);
+    }
+
+    /// Releases capacity beyond the particles held in every field.
+    pub fn shrink_to_fit(&mut self) {
+        self.x.shrink_to_fit();
+        self.v.shrink_to_fit();
+        for f in self.reals_mut() {
+            f.shrink_to_fit();
+        }
+        self.material.shrink_to_fit();
+        self.phase.shrink_to_fit();
+        self.id.shrink_to_fit();
     }
 
     /// Appends a fluid particle at rest density.
@@ -181,8 +198,8 @@ impl ParticleSet {
 /// Reusable buffers for [`ParticleSet::permute`].
 #[derive(Default, Debug)]
 pub struct PermuteScratch {
-    v3: Vec<Vec3>,
-    f: Vec<f64>,
+    pub(crate) v3: Vec<Vec3>,
+    pub(crate) f: Vec<f64>,
     u16: Vec<u16>,
     u32: Vec<u32>,
     phase: Vec<Phase>,

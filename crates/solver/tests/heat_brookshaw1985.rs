@@ -342,6 +342,7 @@ fn substrate_conducts_conserves_and_accounts_a_held_bottom() {
                 neighbours: solver.neighbours(),
                 kernel: solver.kernel(),
                 domain: solver.domain(),
+                scratch: &mut Default::default(),
                 dt: 100.0,
                 time: 0.0,
             };
@@ -468,6 +469,7 @@ fn substrate_pair_pass_is_parallel_and_exact() {
                 neighbours,
                 kernel,
                 domain: dom,
+                scratch: &mut Default::default(),
                 dt,
                 time: 0.0,
             };

@@ -393,7 +393,8 @@ fn check_against_brute_force(
     Ok(())
 }
 
-/// The fluid list of particle `i` keeps W_ij beside each pair, bitwise `kernel.w(r)`.
+/// The W_ij that the stages recompute for the fluid list of particle `i`
+/// (`each_kernel`) come in list order, bitwise `kernel.w(r)`.
 fn check_kernel_values(
     nb: &Neighbours,
     domain: &Domain,
@@ -401,9 +402,12 @@ fn check_kernel_values(
     x: &[Vec3],
     i: usize,
 ) -> Result<(), TestCaseError> {
-    let (idx, ws) = nb.fluid.of_kernel(i);
-    prop_assert_eq!(idx, nb.fluid.of(i).0);
-    for (&j, &w) in idx.iter().zip(ws) {
+    let mut seen = Vec::new();
+    nb.fluid
+        .each_kernel(i, x, domain, kernel, |j, w| seen.push((j as u32, w)));
+    let idx: Vec<u32> = seen.iter().map(|s| s.0).collect();
+    prop_assert_eq!(&idx[..], nb.fluid.of(i).0);
+    for &(j, w) in &seen {
         let r = domain.delta(&x[i], &x[j as usize]).norm();
         prop_assert!(
             w.to_bits() == kernel.w(r).to_bits(),
@@ -442,9 +446,6 @@ fn assert_identical(a: &Neighbours, b: &Neighbours, n: usize) -> Result<(), Test
             let gb: Vec<u64> = lb.1.iter().map(|g| g.to_bits()).collect();
             prop_assert_eq!(ga, gb, "particle {}: grad factors differ", i);
         }
-        let wa: Vec<u64> = a.fluid.of_kernel(i).1.iter().map(|w| w.to_bits()).collect();
-        let wb: Vec<u64> = b.fluid.of_kernel(i).1.iter().map(|w| w.to_bits()).collect();
-        prop_assert_eq!(wa, wb, "particle {}: kernel values differ", i);
         for (name, sa, sb) in [
             ("kernel sum", &a.kernel_sum, &b.kernel_sum),
             ("gradient trace", &a.gradient_trace, &b.gradient_trace),

@@ -146,6 +146,7 @@ fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64, corrected: bool)
         neighbours: nb,
         kernel: &kernel,
         domain: &domain,
+        scratch: &mut Default::default(),
         dt: 1e-3,
         time: 0.0,
     };

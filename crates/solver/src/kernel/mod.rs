@@ -121,6 +121,34 @@ impl Kernel {
         }
     }
 
+    /// `w(sqrt(r2[k]))` into `w[k]` for every k, bitwise the W of
+    /// [`Kernel::pairs_of_squares`] (and of [`Kernel::w`]), vectorised as it is: the stages
+    /// that need W_ij recompute it from the pair distances the lists were built for.
+    #[inline]
+    pub fn w_of_squares(&self, r2: &[f64], w: &mut [f64]) {
+        let n = r2.len().min(w.len());
+        let (r2, w) = (&r2[..n], &mut w[..n]);
+        let (h, inv_h, norm) = (self.h, self.inv_h, self.norm);
+        match self.kind {
+            KernelKind::CubicSpline => {
+                for (&r2, w) in r2.iter().zip(w.iter_mut()) {
+                    // The expressions of `pairs_of_squares`, W alone.
+                    let r = r2.sqrt();
+                    let q = r * inv_h;
+                    let a = 1.0 - q;
+                    let (w_in, w_out) = (6.0 * q * q * (q - 1.0) + 1.0, 2.0 * a * a * a);
+                    let ws = if q <= 0.5 { w_in } else { w_out };
+                    *w = if r < h && q < 1.0 { norm * ws } else { 0.0 };
+                }
+            }
+            KernelKind::WendlandC2 => {
+                for (&r2, w) in r2.iter().zip(w.iter_mut()) {
+                    *w = self.pair(r2.sqrt()).0;
+                }
+            }
+        }
+    }
+
     /// W(0) [m^-3].
     #[inline(always)]
     pub fn w_zero(&self) -> f64 {
@@ -187,9 +215,17 @@ mod tests {
             r2.extend([0.0, (0.5 * h).powi(2), h * h, (h * h).next_up()]);
             let (mut w, mut gf) = (vec![f64::NAN; r2.len()], vec![f64::NAN; r2.len()]);
             k.pairs_of_squares(&r2, &mut w, &mut gf);
+            // W alone, as the stages that read it recompute it.
+            let mut w_only = vec![f64::NAN; r2.len()];
+            k.w_of_squares(&r2, &mut w_only);
             for (m, &s) in r2.iter().enumerate() {
                 let (ws, gs) = k.pair(s.sqrt());
                 assert_eq!(w[m].to_bits(), ws.to_bits(), "{kind:?} h={h} W at r2={s}");
+                assert_eq!(
+                    w_only[m].to_bits(),
+                    ws.to_bits(),
+                    "{kind:?} h={h} W alone at {s}"
+                );
                 assert_eq!(gf[m].to_bits(), gs.to_bits(), "{kind:?} h={h} gf at r2={s}");
             }
         }

@@ -37,11 +37,43 @@ pub struct CgInfo {
     pub converged: bool,
 }
 
-/// Reusable work vectors.
+/// The inverse of a symmetric 3x3 diagonal block, by its six distinct entries (48 B per
+/// row instead of 72): (0,0), (0,1), (0,2), (1,1), (1,2), (2,2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SymBlock([f64; 6]);
+
+impl SymBlock {
+    /// The upper triangle of `m`, which must be symmetric (its lower triangle is not read).
+    #[inline]
+    pub fn from_upper(m: &Matrix3<f64>) -> Self {
+        Self([m.m11, m.m12, m.m13, m.m22, m.m23, m.m33])
+    }
+
+    /// The full matrix.
+    pub fn matrix(&self) -> Matrix3<f64> {
+        let [a, b, c, d, e, f] = self.0;
+        Matrix3::new(a, b, c, b, d, e, c, e, f)
+    }
+
+    /// M v, summed column by column as nalgebra's `Matrix3 * Vector3` does (bitwise its
+    /// product with the full matrix).
+    #[inline(always)]
+    pub fn mul(&self, v: &Vec3) -> Vec3 {
+        let [a, b, c, d, e, f] = self.0;
+        Vec3::new(
+            a * v.x + b * v.y + c * v.z,
+            b * v.x + d * v.y + e * v.z,
+            c * v.x + e * v.y + f * v.z,
+        )
+    }
+}
+
+/// Reusable work vectors: the residual (which takes the right-hand side first), the search
+/// direction and the product. The preconditioned residual z = M^-1 r is recomputed where it
+/// is read rather than stored (a 3x3 product per row, one vector less).
 #[derive(Default, Debug)]
 pub struct CgScratch {
     r: Vec<Vec3>,
-    z: Vec<Vec3>,
     p: Vec<Vec3>,
     q: Vec<Vec3>,
 }
@@ -54,43 +86,60 @@ fn dot(a: &[Vec3], b: &[Vec3]) -> f64 {
 /// `apply(x, y)` must write y = A x; `inv_diag[i]` is the inverse of block (i, i).
 pub fn solve(
     apply: impl Fn(&[Vec3], &mut [Vec3]),
-    inv_diag: &[Matrix3<f64>],
+    inv_diag: &[SymBlock],
     b: &[Vec3],
     x: &mut [Vec3],
     params: &CgParams,
     s: &mut CgScratch,
 ) -> CgInfo {
-    apply(x, s.product(b.len()));
-    solve_from_product(apply, inv_diag, b, x, params, s)
+    let (r, q) = s.rhs_and_product(b.len());
+    r.copy_from_slice(b);
+    apply(x, q);
+    solve_prepared(apply, inv_diag, x, params, s)
 }
 
 impl CgScratch {
-    /// The buffer that [`solve_from_product`] reads as A x of the initial guess (`n` long).
-    pub fn product(&mut self, n: usize) -> &mut [Vec3] {
-        for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
+    /// Work vectors made of three buffers (of any length and contents).
+    pub fn from_buffers([r, p, q]: [Vec<Vec3>; 3]) -> Self {
+        Self { r, p, q }
+    }
+
+    /// The three buffers back.
+    pub fn into_buffers(self) -> [Vec<Vec3>; 3] {
+        [self.r, self.p, self.q]
+    }
+
+    /// The buffers [`solve_prepared`] reads, `n` long: the right-hand side b, then A x of
+    /// the initial guess (a caller that builds the preconditioner in the same pass as the
+    /// product saves one product).
+    pub fn rhs_and_product(&mut self, n: usize) -> (&mut [Vec3], &mut [Vec3]) {
+        for v in [&mut self.r, &mut self.p, &mut self.q] {
             crate::buffer::resize_exact(v, n, Vec3::zeros());
         }
-        &mut self.q
+        (&mut self.r, &mut self.q)
+    }
+
+    /// Bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        (self.r.capacity() + self.p.capacity() + self.q.capacity()) * size_of::<Vec3>()
     }
 }
 
-/// Like [`solve`], with A x of the initial guess already in `s.product(n)` (a caller that
-/// builds the preconditioner in the same pass saves one product).
-pub fn solve_from_product(
+/// Like [`solve`], with b and A x of the initial guess already in
+/// [`CgScratch::rhs_and_product`].
+pub fn solve_prepared(
     apply: impl Fn(&[Vec3], &mut [Vec3]),
-    inv_diag: &[Matrix3<f64>],
-    b: &[Vec3],
+    inv_diag: &[SymBlock],
     x: &mut [Vec3],
     params: &CgParams,
     s: &mut CgScratch,
 ) -> CgInfo {
-    let n = b.len();
-    assert_eq!(
-        s.q.len(),
-        n,
-        "CgScratch::product was not sized for this system"
+    let n = x.len();
+    assert!(
+        s.r.len() == n && s.q.len() == n && inv_diag.len() == n,
+        "CgScratch::rhs_and_product was not sized for this system"
     );
-    let b_norm = dot(b, b).sqrt();
+    let b_norm = dot(&s.r, &s.r).sqrt();
     if b_norm == 0.0 {
         x.iter_mut().for_each(|v| *v = Vec3::zeros());
         return CgInfo {
@@ -99,17 +148,16 @@ pub fn solve_from_product(
             converged: true,
         };
     }
-    {
+    // r = b - A x0; p = z = M^-1 r; (r . z, r . r) summed in the same pass.
+    let (mut rz, rr) = {
         let q = &s.q;
-        par::for_each(&mut s.r, |i, r| *r = b[i] - q[i]);
-    }
-    {
-        let r = &s.r;
-        par::for_each(&mut s.z, |i, z| *z = inv_diag[i] * r[i]);
-    }
-    s.p.copy_from_slice(&s.z);
-    let mut rz = dot(&s.r, &s.z);
-    let mut residual = dot(&s.r, &s.r).sqrt() / b_norm;
+        par::for_each2_sum2(&mut s.r, &mut s.p, |i, r, p| {
+            *r -= q[i];
+            *p = inv_diag[i].mul(r);
+            (r.dot(p), r.dot(r))
+        })
+    };
+    let mut residual = rr.sqrt() / b_norm;
     let mut it = 0;
     while residual > params.tolerance && it < params.max_iterations {
         apply(&s.p, &mut s.q);
@@ -118,26 +166,22 @@ pub fn solve_from_product(
             break;
         }
         let alpha = rz / pq;
-        {
-            let p = &s.p;
-            par::for_each(x, |i, xi| *xi += p[i] * alpha);
-        }
-        {
-            let q = &s.q;
-            par::for_each(&mut s.r, |i, r| *r -= q[i] * alpha);
-        }
-        {
-            let r = &s.r;
-            par::for_each(&mut s.z, |i, z| *z = inv_diag[i] * r[i]);
-        }
-        let rz_new = dot(&s.r, &s.z);
+        // x += alpha p and r -= alpha q, with the new (r . z, r . r), in one pass.
+        let (rz_new, rr) = {
+            let (p, q) = (&s.p, &s.q);
+            par::for_each2_sum2(x, &mut s.r, |i, xi, r| {
+                *xi += p[i] * alpha;
+                *r -= q[i] * alpha;
+                (r.dot(&inv_diag[i].mul(r)), r.dot(r))
+            })
+        };
         let beta = rz_new / rz;
         rz = rz_new;
         {
-            let z = &s.z;
-            par::for_each(&mut s.p, |i, p| *p = z[i] + *p * beta);
+            let r = &s.r;
+            par::for_each(&mut s.p, |i, p| *p = inv_diag[i].mul(&r[i]) + *p * beta);
         }
-        residual = dot(&s.r, &s.r).sqrt() / b_norm;
+        residual = rr.sqrt() / b_norm;
         it += 1;
     }
     CgInfo {
@@ -150,6 +194,27 @@ pub fn solve_from_product(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The stored inverse of a symmetric block and its product are bitwise nalgebra's full
+    /// inverse and product (Weiler 2018's CG results do not change with the storage).
+    #[test]
+    fn symmetric_blocks_are_bitwise_the_full_matrix() {
+        let mut rng = crate::rng::SplitMix64(7);
+        for _ in 0..10_000 {
+            let mut u = || rng.unit() * 2.0 - 1.0;
+            let (d, e) = (Vec3::new(u(), u(), u()), Vec3::new(u(), u(), u()));
+            // A mass block minus two pair terms c d d^T, as Weiler's diagonal blocks are.
+            let m = Matrix3::identity() * (1.0 + u().abs())
+                - d * d.transpose() * u().abs()
+                - e * e.transpose() * u().abs();
+            let inv = m.try_inverse().expect("regular");
+            assert_eq!(inv, inv.transpose(), "inverse not bitwise symmetric: {m}");
+            let s = SymBlock::from_upper(&inv);
+            assert_eq!(s.matrix(), inv);
+            let v = Vec3::new(u(), u(), u());
+            assert_eq!(s.mul(&v), inv * v);
+        }
+    }
 
     /// A 1D chain of coupled 3-vectors: A = 2I on the diagonal blocks minus I to neighbours,
     /// plus I (SPD); solve against b = A x_true built from a known solution.
@@ -179,7 +244,7 @@ mod tests {
         };
         let mut b = vec![Vec3::zeros(); n];
         apply(&x_true, &mut b);
-        let inv = vec![Matrix3::identity() / 3.0; n];
+        let inv = vec![SymBlock::from_upper(&(Matrix3::identity() / 3.0)); n];
         let mut x = vec![Vec3::zeros(); n];
         let info = solve(
             apply,

@@ -17,16 +17,12 @@ use crate::state::Phase;
 pub struct Xsph {
     /// Smoothing coefficient c [-].
     pub coefficient: f64,
-    dv: Vec<Vec3>,
 }
 
 impl Xsph {
     /// XSPH with coefficient c.
     pub fn new(coefficient: f64) -> Self {
-        Self {
-            coefficient,
-            dv: Vec::new(),
-        }
+        Self { coefficient }
     }
 }
 
@@ -43,25 +39,39 @@ impl Stage for Xsph {
         let p = &*ctx.particles;
         let c = self.coefficient;
         let live = p.live();
-        crate::buffer::resize_exact(&mut self.dv, live, Vec3::zeros());
-        par::for_each(&mut self.dv, |i, dv| {
+        // The increments, in a buffer borrowed from the stages' pool.
+        let mut dv = ctx.scratch.take(live);
+        par::for_each(&mut dv, |i, dv| {
             *dv = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {
                 return;
             }
             let (vi, rho_i) = (p.v[i], p.density[i]);
-            let (js, ws) = ctx.neighbours.fluid.of_kernel(i);
-            for (&j, &w) in js.iter().zip(ws) {
-                let j = j as usize;
-                if p.phase[j] != Phase::Fluid {
-                    continue;
+            // Summed in a local (a register), not through `dv`.
+            let mut sum = Vec3::zeros();
+            let mut coef = [0.0; 64];
+            let nb = &ctx.neighbours.fluid;
+            nb.kernel_blocks(i, &p.x, ctx.domain, ctx.kernel, |js, ws| {
+                // The pair coefficients 2 m_j / (rho_i + rho_j) W_ij first, in a loop that
+                // vectorises (its divisions four to an instruction).
+                let coef = &mut coef[..js.len()];
+                crate::par::gather_pairs(js, &p.mass, &p.density, coef, |m, rho, k| {
+                    2.0 * m / (rho_i + rho) * ws[k]
+                });
+                for (&j, &c) in js.iter().zip(coef.iter()) {
+                    let j = j as usize;
+                    if p.phase[j] == Phase::Fluid {
+                        sum += (p.v[j] - vi) * c;
+                    }
                 }
-                *dv += (p.v[j] - vi) * (2.0 * p.mass[j] / (rho_i + p.density[j]) * w);
-            }
-            *dv *= c;
+            });
+            *dv = sum * c;
         });
-        let dv = &self.dv;
-        par::for_each(&mut ctx.particles.v[..live], |i, v| *v += dv[i]);
+        {
+            let dv = &dv;
+            par::for_each(&mut ctx.particles.v[..live], |i, v| *v += dv[i]);
+        }
+        ctx.scratch.give(dv);
         Ok(StageReport::default())
     }
 }

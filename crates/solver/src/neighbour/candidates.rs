@@ -181,7 +181,7 @@ impl Candidates {
     }
 
     /// Appends the neighbours of `xi` (squared support `h2`, `skip` excluded: u32::MAX for
-    /// none) to `out`, with their kernel values if `keep_w`, and returns (sum wt_j W_ij,
+    /// none) to `out` and returns (sum wt_j W_ij,
     /// sum wt_j r_ij^2 (dW/dr)/r) over them.
     /// Periodic domains take the minimum image of every candidate.
     #[inline]
@@ -193,7 +193,6 @@ impl Candidates {
         h2: f64,
         periodic: Option<&Domain>,
         kernel: &Kernel,
-        keep_w: bool,
         out: &mut ChunkLists,
     ) -> (f64, f64) {
         let cnt = self.hits(xi, h2, periodic);
@@ -229,10 +228,6 @@ impl Candidates {
         out.index.extend_from_slice(&oj[after..]);
         out.grad_factor.extend_from_slice(&ogf[..me]);
         out.grad_factor.extend_from_slice(&ogf[after..]);
-        if keep_w {
-            out.kernel.extend_from_slice(&ow[..me]);
-            out.kernel.extend_from_slice(&ow[after..]);
-        }
         (s, t)
     }
 

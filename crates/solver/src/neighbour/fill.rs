@@ -32,8 +32,8 @@ pub(super) struct Fill<'a> {
     /// otherwise); whether any cell is DIRTY.
     pub flags: &'a [u8],
     pub any_dirty: bool,
-    /// The dynamic lists (against `grid` itself: self skipped, rigid particles listed, W
-    /// kept); else the boundary lists.
+    /// The dynamic lists (against `grid` itself: self skipped, rigid particles listed);
+    /// else the boundary lists.
     pub dynamic: bool,
     pub h2: f64,
 }
@@ -81,16 +81,16 @@ impl Fill<'_> {
     /// plain loop).
     pub(super) fn chunk<const RIGID: bool>(&self, c: usize, o: ChunkOut) {
         let (x, phase, other, h2) = (self.x, self.phase, self.other, self.h2);
-        let keep_w = self.dynamic;
         let out = o.lists;
-        // Reserve last step's size plus 10 % so that the lists do not double; release what
+        // Reserve last step's size plus 3 % so that the lists do not double (the lists are
+        // most of a fluid particle's memory: 10 % cost 40 B a particle); release what
         // is more than twice that (a chunk of the Z-order whose fluid froze lists a rigid
         // particle's fluid partners alone, a tenth of its fluid lists).
         let (len, cap) = (out.index.len(), out.index.capacity());
         out.clear();
-        let want = len + len / 10;
+        let want = len + len / 32;
         if cap < want {
-            out.reserve_exact(want, keep_w);
+            out.reserve_exact(want);
         } else if cap > 2 * want + crate::buffer::SHRINK_FLOOR {
             out.shrink_to(want);
         }
@@ -107,11 +107,11 @@ impl Fill<'_> {
             let (mut gathered, mut dirty_run) = ([false; 3], false);
             for i in c * CHUNK..end {
                 if self.listed(i) {
-                    // Grow by an eighth rather than doubling when the lists outgrow their
+                    // Grow by a sixteenth rather than doubling when the lists outgrow their
                     // reserve (compression at impact).
                     if out.index.capacity() - out.index.len() < 512 {
-                        let extra = (out.index.capacity() / 8).max(1024);
-                        out.reserve_exact(extra, keep_w);
+                        let extra = (out.index.capacity() / 16).max(1024);
+                        out.reserve_exact(extra);
                     }
                     if self.grid.cell_of(i) != cell {
                         cell = self.grid.cell_of(i);
@@ -176,7 +176,7 @@ impl Fill<'_> {
                         &mut sets.all
                     };
                     take(rigid as usize, set);
-                    let (s, t) = set.scan(&x[i], skip(i), h2, pd, self.kernel, keep_w, out);
+                    let (s, t) = set.scan(&x[i], skip(i), h2, pd, self.kernel, out);
                     let l = i - c * CHUNK;
                     o.sum[l] += s;
                     o.trace[l] += t;

@@ -18,6 +18,8 @@ pub mod grid;
 #[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
 mod hits_avx2;
 mod lists;
+#[cfg(all(target_arch = "x86_64", target_feature = "avx2"))]
+mod squares_avx2;
 pub mod zorder;
 
 pub use grid::{CellGrid, GridSpec};

@@ -74,6 +74,7 @@ pub fn apply_on(
         neighbours: solver.neighbours(),
         kernel: solver.kernel(),
         domain: solver.domain(),
+        scratch: &mut Default::default(),
         dt,
         time: 0.0,
     };

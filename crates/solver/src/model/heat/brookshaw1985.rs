@@ -201,6 +201,18 @@ impl Stage for Brookshaw1985 {
         Slot::PostStep
     }
 
+    fn heap_bytes(&self) -> usize {
+        use crate::buffer::bytes;
+        bytes(&self.rate)
+            + bytes(&self.volume)
+            + bytes(&self.lambda)
+            + bytes(&self.gamma)
+            + bytes(&self.q_sub)
+            + bytes(&self.lambda_sub)
+            + bytes(&self.index_of)
+            + self.contacts.heap_bytes()
+    }
+
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
         let p = &mut *ctx.particles;
         let mut sub = ctx.substrate.as_deref_mut();

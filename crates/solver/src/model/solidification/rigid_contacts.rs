@@ -72,6 +72,17 @@ const NO_SLOT: u32 = u32::MAX;
 const EMPTY: Contact = Contact { j: 0, gf: 0.0 };
 
 impl RigidContacts {
+    /// Bytes held (lists and reused buffers).
+    pub fn heap_bytes(&self) -> usize {
+        use crate::buffer::bytes;
+        bytes(&self.slot)
+            + bytes(&self.span)
+            + bytes(&self.arena)
+            + bytes(&self.new)
+            + bytes(&self.mine)
+            + bytes(&self.boundary)
+    }
+
     /// The rigid partners of particle `id` (empty if it is not rigid).
     #[inline]
     pub fn rigid_of(&self, id: usize) -> &[Contact] {

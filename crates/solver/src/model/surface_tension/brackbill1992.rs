@@ -51,10 +51,6 @@ pub struct Brackbill1992 {
     /// Whether |g_i| h exceeds the surface threshold (for the smoothing); then whether the
     /// smoothed normal does, i.e. whether the particle has a unit normal.
     above: Vec<bool>,
-    m: Vec<Vec3>,
-    /// Per particle: the unit normal m_i / |m_i| (zero: none), once per step instead of
-    /// once per pair.
-    unit: Vec<Vec3>,
 }
 
 /// Integral of |m| across a flat free surface of the lattice of spacing h / 2 [-]: the sum
@@ -111,8 +107,6 @@ impl Brackbill1992 {
             density,
             delta_1: flat_surface_delta(kernel),
             above: Vec::new(),
-            m: Vec::new(),
-            unit: Vec::new(),
         }
     }
 }
@@ -124,6 +118,11 @@ impl Stage for Brackbill1992 {
 
     fn slot(&self) -> Slot {
         Slot::Force
+    }
+
+    fn heap_bytes(&self) -> usize {
+        use crate::buffer::bytes;
+        bytes(&self.above)
     }
 
     fn max_time_step(&self, spacing: f64) -> Option<f64> {
@@ -150,8 +149,11 @@ impl Stage for Brackbill1992 {
             *a = p.phase[i] == Phase::Fluid && raw[i].norm() * h > NORMAL_THRESHOLD
         });
         let above = &self.above;
-        crate::buffer::resize_exact(&mut self.m, p.live(), Vec3::zeros());
-        par::for_each(&mut self.m, |i, m| {
+        // The smoothed gradients and unit normals, in buffers borrowed from the stages' pool.
+        // Per particle: the smoothed gradient m_i, and the unit normal m_i / |m_i| (zero:
+        // none), once per step instead of once per pair.
+        let (mut smoothed, mut normals) = (ctx.scratch.take(p.live()), ctx.scratch.take(p.live()));
+        par::for_each(&mut smoothed, |i, m| {
             *m = Vec3::zeros();
             if p.phase[i] != Phase::Fluid {
                 return;
@@ -165,26 +167,23 @@ impl Stage for Brackbill1992 {
             }
             let w0 = p.rest_volume[i] * k.w(0.0);
             let (mut acc, mut wsum) = (raw[i] * w0, w0);
-            let (js, ws) = nb.fluid.of_kernel(i);
-            for (&j, &wij) in js.iter().zip(ws) {
-                let j = j as usize;
+            nb.fluid.each_kernel(i, &p.x, d, k, |j, wij| {
                 if p.phase[j] == Phase::Fluid {
                     let w = p.rest_volume[j] * wij;
                     acc += raw[j] * w;
                     wsum += w;
                 }
-            }
+            });
             *m = acc / wsum;
         });
-        let m = &self.m;
+        let m = &smoothed;
         // `above` now marks the particles with a unit normal (a surface particle's).
-        crate::buffer::resize_exact(&mut self.unit, p.live(), Vec3::zeros());
-        par::for_each2(&mut self.unit, &mut self.above, |i, u, has| {
+        par::for_each2(&mut normals, &mut self.above, |i, u, has| {
             let n = m[i].norm();
             *has = p.phase[i] == Phase::Fluid && n * h > NORMAL_THRESHOLD;
             *u = if *has { m[i] / n } else { Vec3::zeros() };
         });
-        let (units, has) = (&self.unit, &self.above);
+        let (units, has) = (&normals, &self.above);
         let unit = |i: usize| -> Option<Vec3> { has[i].then(|| units[i]) };
         let sigma = &self.sigma;
         let delta_1 = self.delta_1;
@@ -218,6 +217,8 @@ impl Stage for Brackbill1992 {
             let kappa = (-2.0 * div / tangential).clamp(-4.0 / h, 4.0 / h);
             *a += m[i] * (s * kappa / (p.density[i] * delta_1));
         });
+        ctx.scratch.give(smoothed);
+        ctx.scratch.give(normals);
         Ok(StageReport::default())
     }
 }

@@ -29,7 +29,7 @@
 
 use crate::Vec3;
 use crate::boundary::WallPoint;
-use crate::linsolve::{self, CgInfo, CgParams, CgScratch};
+use crate::linsolve::{self, CgInfo, CgParams, CgScratch, SymBlock};
 use crate::model::viscosity::quartic_correction as quartic;
 use crate::par;
 use crate::stage::{Slot, Stage, StageContext, StageReport};
@@ -63,15 +63,13 @@ pub struct Weiler2018 {
     lambda: Vec<[f64; 15]>,
     mu: Vec<f64>,
     vol: Vec<f64>,
-    inv_diag: Vec<Matrix3<f64>>,
+    /// Per system row: the inverse of its diagonal block (symmetric).
+    inv_diag: Vec<SymBlock>,
     /// Per system row, this step: the rigid partners' block sum_j c_ij x_ij x_ij^T (only
     /// while some particle is rigid) and the no-slip walls' (only with such walls); built
     /// once per step instead of once per CG iteration.
     frozen_blocks: Vec<Matrix3<f64>>,
     wall_blocks: Vec<Matrix3<f64>>,
-    rhs: Vec<Vec3>,
-    x: Vec<Vec3>,
-    scratch: CgScratch,
     /// Last solve.
     pub last: CgInfo,
 }
@@ -93,9 +91,6 @@ impl Weiler2018 {
             inv_diag: Vec::new(),
             frozen_blocks: Vec::new(),
             wall_blocks: Vec::new(),
-            rhs: Vec::new(),
-            x: Vec::new(),
-            scratch: CgScratch::default(),
             last: CgInfo::default(),
         }
     }
@@ -108,6 +103,18 @@ impl Stage for Weiler2018 {
 
     fn slot(&self) -> Slot {
         Slot::Velocity
+    }
+
+    fn heap_bytes(&self) -> usize {
+        use crate::buffer::bytes;
+        bytes(&self.rows)
+            + bytes(&self.row_of)
+            + bytes(&self.lambda)
+            + bytes(&self.mu)
+            + bytes(&self.vol)
+            + bytes(&self.inv_diag)
+            + bytes(&self.frozen_blocks)
+            + bytes(&self.wall_blocks)
     }
 
     fn apply(&mut self, ctx: &mut StageContext) -> Result<StageReport, crate::SolverError> {
@@ -175,6 +182,9 @@ impl Stage for Weiler2018 {
                 *l = quartic::fit(fluid.chain(wall));
             });
         }
+        // The solution and the CG's vectors are borrowed from the stages' shared pool.
+        let mut x = ctx.scratch.take(m);
+        let mut cg = CgScratch::from_buffers([0; 3].map(|_| ctx.scratch.take(m)));
         let lam = &self.lambda;
         // The solve, monomorphised over the pair weights: without the correction the weights
         // are the constant 1 and the pair loop stays as small as Weiler's operator (a runtime
@@ -345,32 +355,28 @@ impl Stage for Weiler2018 {
                 };
                 // The initial guess is the predicted velocity: its product comes with the
                 // preconditioner's blocks, in one pass.
-                self.x.clear();
-                crate::buffer::reserve_for(&mut self.x, m);
-                self.x.extend(rows.iter().map(|&i| p.v[i as usize]));
-                crate::buffer::resize_exact(&mut self.inv_diag, m, Matrix3::identity());
-                let x0 = &self.x;
-                par::for_each2(&mut self.inv_diag, self.scratch.product(m), |a, inv, ya| {
+                par::for_each(&mut x, |a, xa| *xa = p.v[rows[a] as usize]);
+                let identity = SymBlock::from_upper(&Matrix3::identity());
+                crate::buffer::resize_exact(&mut self.inv_diag, m, identity);
+                let x0 = &x;
+                let (rhs, ax0) = cg.rhs_and_product(m);
+                par::for_each2(&mut self.inv_diag, ax0, |a, inv, ya| {
                     let mass = p.mass[rows[a] as usize];
                     let mut block = Matrix3::identity() * mass;
                     *ya = x0[a] * mass - product(a, x0, Some(&mut block)) * dt;
-                    *inv = block
-                        .try_inverse()
-                        .unwrap_or_else(|| Matrix3::identity() / mass);
+                    // The block is symmetric, and so is its inverse bitwise (nalgebra's
+                    // cofactors of a symmetric matrix are products of the same pairs).
+                    *inv = SymBlock::from_upper(
+                        &block
+                            .try_inverse()
+                            .unwrap_or_else(|| Matrix3::identity() / mass),
+                    );
                 });
-                crate::buffer::resize_exact(&mut self.rhs, m, Vec3::zeros());
-                par::for_each(&mut self.rhs, |a, b| {
+                par::for_each(rhs, |a, b| {
                     let i = rows[a] as usize;
                     *b = p.v[i] * p.mass[i]
                 });
-                linsolve::solve_from_product(
-                    apply,
-                    &self.inv_diag,
-                    &self.rhs,
-                    &mut self.x,
-                    &self.cg,
-                    &mut self.scratch,
-                )
+                linsolve::solve_prepared(apply, &self.inv_diag, &mut x, &self.cg, &mut cg)
             }};
         }
         let pair = |a: usize, b: usize, d: &Vec3| quartic::pair_weight(&lam[a], &lam[b], d);
@@ -385,12 +391,16 @@ impl Stage for Weiler2018 {
             (false, false, false) => solve_with!(one, side_one, false, false),
         };
         self.last = info;
-        let (x, row_of) = (&self.x, &self.row_of);
+        let row_of = &self.row_of;
         par::for_each(&mut ctx.particles.v[..n], |i, vi| {
             if let Some(&a) = x.get(row_of[i] as usize) {
                 *vi = a;
             }
         });
+        ctx.scratch.give(x);
+        for b in cg.into_buffers() {
+            ctx.scratch.give(b);
+        }
         Ok(StageReport {
             iterations: info.iterations,
             residual: info.residual,
