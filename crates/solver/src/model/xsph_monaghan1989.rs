@@ -49,7 +49,7 @@ impl Stage for Xsph {
             let (vi, rho_i) = (p.v[i], p.density[i]);
             // Summed in a local (a register), not through `dv`.
             let mut sum = Vec3::zeros();
-            let mut coef = [0.0; 64];
+            let mut coef = [0.0; crate::neighbour::KERNEL_BLOCK];
             let nb = &ctx.neighbours.fluid;
             nb.kernel_blocks(i, &p.x, ctx.domain, ctx.kernel, |js, ws| {
                 // The pair coefficients 2 m_j / (rho_i + rho_j) W_ij first, in a loop that

@@ -48,6 +48,9 @@ impl ChunkLists {
     }
 }
 
+/// The most neighbours [`NeighbourLists::kernel_blocks`] passes at once.
+pub const KERNEL_BLOCK: usize = 64;
+
 /// |xi - xj|^2 as the search computes it, (dx^2 + dy^2) + dz^2.
 #[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "avx2"))))]
 #[inline(always)]
@@ -112,9 +115,9 @@ impl NeighbourLists {
         });
     }
 
-    /// Calls `f(js, ws)` for consecutive blocks of up to 64 neighbours js of particle `i`
-    /// at positions `x` (those the lists were built for), in list order, with their W_ij in
-    /// `ws` (as long as `js`). W_ij is bitwise the value the search computed (the same
+    /// Calls `f(js, ws)` for consecutive blocks of up to [`KERNEL_BLOCK`] neighbours js of
+    /// particle `i` at positions `x` (those the lists were built for), in list order, with
+    /// their W_ij in `ws` (as long as `js`). W_ij is bitwise the value the search computed (the same
     /// r^2 = (dx^2 + dy^2) + dz^2 and [`Kernel::w_of_squares`]); by blocks so that the
     /// square roots, and what the caller computes per pair, vectorise.
     #[inline]
@@ -126,7 +129,7 @@ impl NeighbourLists {
         kernel: &Kernel,
         mut f: impl FnMut(&[u32], &[f64]),
     ) {
-        const BLOCK: usize = 64;
+        const BLOCK: usize = KERNEL_BLOCK;
         let js = self.of(i).0;
         let xi = x[i];
         let periodic = domain.any_periodic();

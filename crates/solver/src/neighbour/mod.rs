@@ -23,7 +23,7 @@ mod squares_avx2;
 pub mod zorder;
 
 pub use grid::{CellGrid, GridSpec};
-pub use lists::{ChunkLists, NeighbourLists};
+pub use lists::{ChunkLists, KERNEL_BLOCK, NeighbourLists};
 
 use crate::Vec3;
 use crate::domain::Domain;
