@@ -118,11 +118,6 @@ impl CgScratch {
         }
         (&mut self.r, &mut self.q)
     }
-
-    /// Bytes held.
-    pub fn heap_bytes(&self) -> usize {
-        (self.r.capacity() + self.p.capacity() + self.q.capacity()) * size_of::<Vec3>()
-    }
 }
 
 /// Like [`solve`], with b and A x of the initial guess already in

@@ -117,9 +117,9 @@ impl NeighbourLists {
 
     /// Calls `f(js, ws)` for consecutive blocks of up to [`KERNEL_BLOCK`] neighbours js of
     /// particle `i` at positions `x` (those the lists were built for), in list order, with
-    /// their W_ij in `ws` (as long as `js`). W_ij is bitwise the value the search computed (the same
-    /// r^2 = (dx^2 + dy^2) + dz^2 and [`Kernel::w_of_squares`]); by blocks so that the
-    /// square roots, and what the caller computes per pair, vectorise.
+    /// their W_ij in `ws` (as long as `js`). W_ij is bitwise the value the search computed
+    /// (the same r^2 = (dx^2 + dy^2) + dz^2 and [`Kernel::w_of_squares`]); by blocks so
+    /// that the square roots, and what the caller computes per pair, vectorise.
     #[inline]
     pub fn kernel_blocks(
         &self,
@@ -129,13 +129,13 @@ impl NeighbourLists {
         kernel: &Kernel,
         mut f: impl FnMut(&[u32], &[f64]),
     ) {
-        const BLOCK: usize = KERNEL_BLOCK;
         let js = self.of(i).0;
         let xi = x[i];
         let periodic = domain.any_periodic();
-        let (mut r2, mut w) = ([0.0; BLOCK], [0.0; BLOCK]);
-        for block in js.chunks(BLOCK) {
-            // Whole vectors: the tail repeats the last neighbour, whose W is not passed on.
+        let (mut r2, mut w) = ([0.0; KERNEL_BLOCK], [0.0; KERNEL_BLOCK]);
+        for block in js.chunks(KERNEL_BLOCK) {
+            // Whole vectors: past the block's end the lanes hold values whose W is not
+            // passed on (the last neighbour's again, or zeros where periodic).
             let m = block.len().next_multiple_of(4);
             let (r2, w) = (&mut r2[..m], &mut w[..m]);
             if periodic {

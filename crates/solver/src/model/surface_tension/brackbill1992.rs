@@ -121,8 +121,7 @@ impl Stage for Brackbill1992 {
     }
 
     fn heap_bytes(&self) -> usize {
-        use crate::buffer::bytes;
-        bytes(&self.above)
+        crate::buffer::bytes(&self.above)
     }
 
     fn max_time_step(&self, spacing: f64) -> Option<f64> {
@@ -149,9 +148,8 @@ impl Stage for Brackbill1992 {
             *a = p.phase[i] == Phase::Fluid && raw[i].norm() * h > NORMAL_THRESHOLD
         });
         let above = &self.above;
-        // The smoothed gradients and unit normals, in buffers borrowed from the stages' pool.
-        // Per particle: the smoothed gradient m_i, and the unit normal m_i / |m_i| (zero:
-        // none), once per step instead of once per pair.
+        // Per particle, in buffers borrowed from the stages' pool: the smoothed gradient m_i,
+        // and the unit normal m_i / |m_i| (zero: none), once per step instead of once per pair.
         let (mut smoothed, mut normals) = (ctx.scratch.take(p.live()), ctx.scratch.take(p.live()));
         par::for_each(&mut smoothed, |i, m| {
             *m = Vec3::zeros();
