@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the step's hot phases (issue 8) on the benchmark block
+//! Criterion benchmarks of the step's hot phases on the benchmark block
 //! (`splat bench`'s scene, 30^3 = 27,000 fluid particles after 5 steps of fall):
 //! neighbour search, one DFSPH density iteration, the Weiler 2018 solve with 1 and with 5
 //! CG iterations (their difference over 4 is one iteration), and one Brookshaw heat step.

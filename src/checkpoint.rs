@@ -1,4 +1,4 @@
-//! Checkpoint files of long runs (issue 7).
+//! Checkpoint files of long runs.
 //!
 //! `DIR/checkpoints/checkpoint-NNNNNN.bin`: the magic `SPLATCKP`, a format version (u32 LE),
 //! the postcard payload, then its length and FNV-1a checksum (u64 LE each). Each file is
@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"SPLATCKP";
 /// Bumped whenever the payload's layout changes.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 /// Checkpoints kept (the newest and the one before it).
 const KEEP: usize = 2;
 

@@ -1,4 +1,4 @@
-//! Blow-up diagnosis after every step (issue 7): non-finite state and a collapsed time step
+//! Blow-up diagnosis after every step: non-finite state and a collapsed time step
 //! stop the run with the step, the time, the quantity, the particle and a hint.
 
 use splat_solver::pipeline::{Solver, StepInfo};

@@ -1,4 +1,4 @@
-//! Ctrl-C and SIGTERM (issue 7): the first asks the run to checkpoint and stop at the end of
+//! Ctrl-C and SIGTERM: the first asks the run to checkpoint and stop at the end of
 //! its current step (exit 130); a second exits at once. A second signal within
 //! [`REPEAT_WINDOW_NS`] of the first is the same request delivered twice and is ignored:
 //! GNU `timeout` sends its signal to the command and then to its whole process group, so

@@ -38,7 +38,7 @@ pub const BYTES_PER_WALL: usize = 140;
 /// before the fluid lists kept W_ij).
 pub const BYTES_PER_SUBSTRATE: usize = 220;
 
-/// Issue 8's memory budget [B]: 1 KiB per fluid particle and 256 B per static (wall or
+/// The memory budget [B]: 1 KiB per fluid particle and 256 B per static (wall or
 /// substrate) particle. `splat check` and `splat bench` print peak memory against it.
 pub fn memory_budget_bytes(fluid: usize, static_particles: usize) -> usize {
     1024 * fluid + 256 * static_particles

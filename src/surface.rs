@@ -295,7 +295,7 @@ mod tests {
 
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(512))]
-        /// Issue 7: no input makes the height-map reader panic; it returns a field or a
+        /// No input makes the height-map reader panic; it returns a field or a
         /// message.
         #[test]
         fn height_map_reader_never_panics(text in "[0-9eE.,+\\-\n #xyzNaIf]{0,200}") {

@@ -677,7 +677,7 @@ proptest! {
     }
 }
 
-/// Issue 4: thermal keys (inline constants, body and wall temperatures) parse; every
+/// Thermal keys (inline constants, body and wall temperatures) parse; every
 /// inconsistent or impossible value is rejected naming its field.
 #[test]
 fn thermal_keys_parse_and_validate() {
@@ -816,7 +816,7 @@ fn material_files_load_resolve_and_reject() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Issue 4: `[[substrates]]` parse with their defaults; a substrate of a material without
+/// `[[substrates]]` parse with their defaults; a substrate of a material without
 /// thermal properties, a thin one, or a bad bottom are rejected naming the field.
 #[test]
 fn substrates_parse_and_validate() {
@@ -856,7 +856,7 @@ fn substrates_parse_and_validate() {
     assert_fails(&cold, "substrates[0].material");
 }
 
-/// Issue 4: `physics.solidification` needs a material file; `darcy_constant` must be >= 0.
+/// `physics.solidification` needs a material file; `darcy_constant` must be >= 0.
 #[test]
 fn solidification_keys_validate() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -885,7 +885,7 @@ fn solidification_keys_validate() {
     );
 }
 
-/// Issue 5: `fluid[].surface_inset` (sphere) is read in particle radii and bounded.
+/// `fluid[].surface_inset` (sphere) is read in particle radii and bounded.
 #[test]
 fn surface_inset_parses_and_is_bounded() {
     let case = parse(&full_with(
@@ -910,7 +910,7 @@ fn surface_inset_parses_and_is_bounded() {
     );
 }
 
-/// Issue 5: `[[streams]]` expand into seeded fluid spheres with release times; the same
+/// `[[streams]]` expand into seeded fluid spheres with release times; the same
 /// seed gives the same positions, another seed others; bad values name the field.
 #[test]
 fn streams_expand_reproducibly_and_validate() {
@@ -956,7 +956,7 @@ fn streams_expand_reproducibly_and_validate() {
     );
 }
 
-/// Issue 5: a rough wall and a rough substrate parse and build their surfaces; each bad
+/// A rough wall and a rough substrate parse and build their surfaces; each bad
 /// roughness key is rejected by name.
 #[test]
 fn rough_surfaces_parse_and_reject_bad_keys() {
@@ -1031,7 +1031,7 @@ fn rough_surfaces_parse_and_reject_bad_keys() {
     assert_fails(&sub(-0.02), "substrates[0].min");
 }
 
-/// Issue 7: fluid that starts inside a wall or inside another droplet is rejected before
+/// Fluid that starts inside a wall or inside another droplet is rejected before
 /// any work, naming the body and what it overlaps.
 #[test]
 fn overlapping_starts_are_rejected() {
@@ -1059,7 +1059,7 @@ fn overlapping_starts_are_rejected() {
     check(&clear).unwrap();
 }
 
-/// Issue 7: a case with more particles than the machine's memory holds is rejected before
+/// A case with more particles than the machine's memory holds is rejected before
 /// anything is sampled, with the estimate.
 #[test]
 fn cases_beyond_the_machines_memory_are_rejected() {

@@ -1,4 +1,4 @@
-//! Issue 7: long runs that survive. Killed, interrupted and disk-full runs resume from their
+//! Long runs that survive. Killed, interrupted and disk-full runs resume from their
 //! checkpoints to outputs bitwise identical with an uninterrupted run; damaged checkpoints
 //! are reported and the older one used; diverging runs stop with a diagnosis.
 

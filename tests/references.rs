@@ -38,7 +38,7 @@ fn every_estimate_follows_from_its_inputs() {
     }
 }
 
-/// Every paper entry names a known tolerance no looser than the floors, and every
+/// Every paper entry names a known tolerance no looser than the stated floors, and every
 /// comparison is well formed.
 #[test]
 fn paper_entries_are_well_formed() {

@@ -139,7 +139,7 @@ fn check_prints_counts_as_json() {
         assert!(v[k].as_f64().unwrap() >= 0.0, "{k}");
     }
     assert!(v["particles"].as_u64().unwrap() > 2000);
-    // Issue 8's budget: 1 KiB per fluid particle, 256 B per wall or substrate particle.
+    // The memory budget: 1 KiB per fluid particle, 256 B per wall or substrate particle.
     let count = |k: &str| v[k].as_u64().unwrap();
     assert_eq!(
         count("memory_budget_bytes"),
@@ -225,7 +225,7 @@ fn run_hydrostatic_smoke(tag: &str) -> serde_json::Map<String, serde_json::Value
     run_smoke("cases/verification/hydrostatic.toml", tag).1
 }
 
-/// Issue 2: the settled pressure profile (time-averaged probe pressure per layer) matches
+/// The settled pressure profile (time-averaged probe pressure per layer) matches
 /// rho g depth within 2 % below the top two layers. Measured: 0.0139; 0.031 without the
 /// gradient correction, 0.063 without the hydrostatic wall pressure.
 #[test]
@@ -235,7 +235,7 @@ fn hydrostatic_pressure_matches_rho_g_h() {
     assert!(e > 0.0 && e < 0.02, "hydrostatic_pressure_error {e}");
 }
 
-/// Issue 2: the peak speed over every settled step stays below 1 % of sqrt(g H) =
+/// The peak speed over every settled step stays below 1 % of sqrt(g H) =
 /// 0.014 m/s. Measured: 0.0087 m/s; 0.017 m/s with SPlisHSPlasH's compressed-only warm
 /// start (single wall particles rattle for a step; see `WARM_START_DEFICIT`).
 #[test]
@@ -283,7 +283,7 @@ fn bench_with_all_models_reports_its_keys() {
     }
 }
 
-/// Issue 3: the Poiseuille profile is within 3 % of the parabola at the finer resolution
+/// The Poiseuille profile is within 3 % of the parabola at the finer resolution
 /// and the error decreases with refinement (measured: 0.0178 at r = 0.5 mm, 0.0076 at
 /// r = 0.25 mm, order 1.22, with the no-slip mirror and the quartic moment correction).
 #[test]
@@ -308,7 +308,7 @@ fn run_smoke(
     run_level(Path::new(case), "smoke", tag)
 }
 
-/// Issue 3: a cube in zero gravity becomes a sphere under CSF surface tension (sphericity
+/// A cube in zero gravity becomes a sphere under CSF surface tension (sphericity
 /// 0.80 at the start, measured 1.020 at 0.4 s, 1.011 at the coarse level; target > 0.95).
 #[test]
 fn cube_relaxes_to_a_sphere() {
@@ -319,7 +319,7 @@ fn cube_relaxes_to_a_sphere() {
     assert!(end > 0.95, "sphericity {end}");
 }
 
-/// Issue 3: a stretched droplet oscillates with Rayleigh's mode-2 period within 10 %
+/// A stretched droplet oscillates with Rayleigh's mode-2 period within 10 %
 /// (measured 0.0658 s against 0.0703 s: 0.063; 0.066 at the coarse level), and the
 /// oscillation is clean: no later excursion exceeds the initial deformation (the CSF
 /// force pumped energy in before its colour gradient was averaged: 0.108 grew to 0.31).
@@ -341,7 +341,7 @@ fn droplet_oscillates_with_the_rayleigh_period() {
     );
 }
 
-/// Issue 3: the same droplet unstretched stays at rest: over the second half of the run
+/// The same droplet unstretched stays at rest: over the second half of the run
 /// its kinetic energy averages under 5 % of the stretched droplet's mode-2 energy
 /// sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975). Measured 7e-8 J; with the raw colour
 /// gradient's normals the droplet boiled at 1.5e-4 J.
@@ -369,7 +369,7 @@ fn droplet_at_rest_stays_at_rest() {
     assert!(mean < 0.05 * 4.8e-6, "kinetic energy {mean} J at rest");
 }
 
-/// Issue 3: the seed's droplet on a free-slip wall spreads (smoke level: spread factor
+/// The seed's droplet on a free-slip wall spreads (smoke level: spread factor
 /// 0.39 at the start, largest 2.52 at 0.6 us, then the one-particle-thick sheet tears).
 #[test]
 fn isothermal_impact_records_the_spread_factor() {
@@ -383,7 +383,7 @@ fn isothermal_impact_records_the_spread_factor() {
     assert!(t > 0.0 && t < 3e-6, "at {t}");
 }
 
-/// Issue 4: conduction across a slab between held walls matches the Fourier series within
+/// Conduction across a slab between held walls matches the Fourier series within
 /// 1 % at the finest of three resolutions and converges at second order; the enthalpy
 /// account (particles plus heat into the walls) closes to rounding. Measured: error
 /// 3.4e-4, order 2.11, balance 2.2e-15.
@@ -416,7 +416,7 @@ fn conduction_matches_fourier_series_at_second_order() {
     }
 }
 
-/// Issue 4: the one-phase Stefan front follows Neumann's solution within 5 % over the
+/// The one-phase Stefan front follows Neumann's solution within 5 % over the
 /// second half of the run (latent heat over a 2 K mushy range), with frozen particles
 /// rigidified and conducting through their static partners. Measured: largest error 0.013,
 /// 6e-5 at the end (4.139 mm against 4.139 mm); solid fraction 1/3 (16 of 48 layers).
@@ -521,9 +521,9 @@ fn sliding_films_slow_as_the_stokes_layer() {
     }
 }
 
-/// Issue 4: two half-spaces in contact hold the effusivity-weighted interface temperature
+/// Two half-spaces in contact hold the effusivity-weighted interface temperature
 /// within 3 % of their difference (the check of the seed's 1100 K). Measured: 1133.24 K
-/// against 1133.24 K (error 8e-8). Asserted at 1e-3, tighter than the issue's 3 %: an
+/// against 1133.24 K (error 8e-8). Asserted at 1e-3, tighter than the criterion's 3 %: an
 /// arithmetic instead of harmonic mean conductance at the interface gives 0.0025, a doubled
 /// conductivity on one side 0.08.
 #[test]
@@ -535,7 +535,7 @@ fn contact_temperature_is_the_effusivity_mean() {
     assert!((exact - 1133.24).abs() < 0.01, "exact {exact}");
 }
 
-/// Issue 4: a melt on a discretized substrate (static particles conducting through their
+/// A melt on a discretized substrate (static particles conducting through their
 /// own static lists and with the fluid) holds the same effusivity-mean interface
 /// temperature, and the isolated system (adiabatic bottom) conserves its enthalpy.
 /// Measured: 1133.15 K against 1133.24 K (error 4.2e-5), balance 8e-15.
@@ -619,7 +619,7 @@ fn heat_with_a_substrate_is_bitwise_identical_with_one_and_two_threads() {
     }
 }
 
-/// Issue 4: a contact conductance h_c in series carries h_c per unit area: in the
+/// A contact conductance h_c in series carries h_c per unit area: in the
 /// resistance-dominated limit (h_c sqrt(alpha t) / lambda = 0.005) the substrate takes
 /// h_c (T_a - T_b) A t within 3 %. Measured: 0.990 (0.60 before the lattice's contact sum
 /// entered the pair conductance).
@@ -657,7 +657,7 @@ fn contact_conductance_carries_h_c_per_area() {
     );
 }
 
-/// Issue 4: a held wall given as a height field (flat, here) conducts like the plane it
+/// A held wall given as a height field (flat, here) conducts like the plane it
 /// replaces: its particles get depths and normals from the height field, and the slab
 /// still matches the Fourier series within 1 %.
 #[test]
@@ -673,9 +673,9 @@ fn held_height_field_wall_conducts_like_a_plane() {
     assert!(e < 0.01, "conduction_error {e}");
 }
 
-/// Issue 5: `splat reproduce --level smoke` runs every paper case to its end time, each
+/// `splat reproduce --level smoke` runs every paper case to its end time, each
 /// into its own folder, with the metrics the report needs; `--only` and `--shard` select.
-/// Issue 6: it runs the verification cases too and writes the report (checked below).
+/// It runs the verification cases too and writes the report (checked below).
 #[test]
 fn reproduce_runs_every_paper_case_at_smoke() {
     let out = scratch("reproduce");
@@ -798,7 +798,7 @@ fn contact_layer_is_traced(dir: &std::path::Path, name: &str) {
     );
 }
 
-/// Issue 5: at the paper level the particle counts match the seed within 2 %: droplet
+/// At the paper level the particle counts match the seed within 2 %: droplet
 /// 91,136, preheated cases 1,972,736 in all with a 1,881,600-particle substrate, the
 /// discretized grit-blasted substrate 3,520,932 in all, the build-up 1,822,720.
 #[test]
@@ -837,7 +837,7 @@ fn paper_level_counts_match_the_seed() {
     }
 }
 
-/// Issue 5: a droplet stream releases seeded droplets one after another during the run;
+/// A droplet stream releases seeded droplets one after another during the run;
 /// each joins with its temperature and enthalpy, and the energy account includes what
 /// they bring (the build-up's machinery, on two droplets of the flat-wall case).
 #[test]
@@ -875,7 +875,7 @@ fn stream_releases_droplets_during_the_run() {
     );
 }
 
-/// Issue 5: the grit-blasted surfaces come out with Ra within 5 % of the seed's 6 um at
+/// The grit-blasted surfaces come out with Ra within 5 % of the seed's 6 um at
 /// every level, as generated and as the particle lattice resolves them, with undercut
 /// pockets (`splat check --json` reports them).
 #[test]
@@ -901,7 +901,7 @@ fn grit_surfaces_have_the_seeds_roughness_at_every_level() {
     }
 }
 
-/// Issue 5: a measured height map (CSV of x, y, z in m) is imported as a rough wall;
+/// A measured height map (CSV of x, y, z in m) is imported as a rough wall;
 /// ragged rows, NaN and a non-uniform grid are rejected naming the file, the line and
 /// what was expected.
 #[test]
@@ -1003,7 +1003,7 @@ height_map = "{map}"
     }
 }
 
-/// Issue 6: the report of a smoke reproduction compares every entry of
+/// The report of a smoke reproduction compares every entry of
 /// `reference/paper.toml`, gives every comparison the fields `summary.json` promises, runs
 /// the verification cases against `reference/analytic.toml`, exits 1 exactly when a
 /// comparison fails, writes a self-contained HTML page with its figures, and its Markdown
@@ -1076,7 +1076,7 @@ fn report_compares_every_entry(out: &Path, o: &std::process::Output) {
     );
 }
 
-/// Issue 6: two shards into one folder, then `splat report`, give the same comparisons as
+/// Two shards into one folder, then `splat report`, give the same comparisons as
 /// one unsharded run.
 #[test]
 fn shards_merge_into_the_same_report() {
@@ -1125,7 +1125,7 @@ fn shards_merge_into_the_same_report() {
     assert!(b["verification"].as_array().unwrap().len() >= 2);
 }
 
-/// Issue 7: `splat run` into a folder holding another run's outputs refuses (exit 2, naming
+/// `splat run` into a folder holding another run's outputs refuses (exit 2, naming
 /// the folder and `--force`) and writes nothing; with `--force` it replaces them.
 #[test]
 fn run_refuses_a_used_folder_unless_forced() {
@@ -1159,7 +1159,7 @@ fn run_refuses_a_used_folder_unless_forced() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// Issue 7: a time step that collapses below `solver.dt_min` stops the run with exit 3 and
+/// A time step that collapses below `solver.dt_min` stops the run with exit 3 and
 /// a message naming the step, the time, the speed, the particle and its position, and a
 /// hint; nothing half-written is left (no metrics.json).
 #[test]

@@ -1,4 +1,4 @@
-//! Metrics of impact cases computed from the particle state (issue 6): the deposited splat
+//! Metrics of impact cases computed from the particle state: the deposited splat
 //! and its footprint, splash, thermal profiles, undercut filling and the build-up's
 //! coating. Definitions are in the README ("Metrics").
 

@@ -1,4 +1,4 @@
-//! Reproduction reports (issue 6): every statement of the seed beside splat's value, with
+//! Reproduction reports: every statement of the seed beside splat's value, with
 //! tolerance and verdict, the analytic estimates, the verification cases, and figures.
 //! `render(DIR)` reads only what the runs left in DIR, so `splat report DIR` re-renders and
 //! merges shards without re-running.

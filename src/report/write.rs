@@ -501,6 +501,109 @@ pub fn documents(dir: &Path, s: &Summary, paper: &Paper) -> Result<(), String> {
     Ok(())
 }
 
+/// The README's headline table: every statement of the seed with splat's value in each of
+/// the given reports (`summary.json` values, by level name), the verdict of the last report
+/// that has the row, and its basis. `tests/docs.rs` checks that the README quotes it as the
+/// committed reports give it.
+pub fn headline(reports: &[(&str, &serde_json::Value)]) -> String {
+    use serde_json::Value;
+    let key = |c: &Value| {
+        (
+            c["case"].as_str().unwrap_or("").to_string(),
+            c["metric"].as_str().unwrap_or("").to_string(),
+            c["than_case"].as_str().unwrap_or("").to_string(),
+        )
+    };
+    let rows =
+        |r: &Value| -> Vec<Value> { r["comparisons"].as_array().cloned().unwrap_or_default() };
+    let mut order: Vec<(String, String, String)> = Vec::new();
+    for (_, r) in reports {
+        for c in rows(r) {
+            let k = key(&c);
+            if !order.contains(&k) {
+                order.push(k);
+            }
+        }
+    }
+    let num = |v: &Value| v.as_f64().map_or("–".to_string(), |x| num_sig(x, 3));
+    let mut md = String::from("| case | metric | seed |");
+    for (level, _) in reports {
+        md.push_str(&format!(" {level} |"));
+    }
+    md.push_str(" verdict | basis |\n|---|---|---|");
+    for _ in reports {
+        md.push_str("---|");
+    }
+    md.push_str("---|---|\n");
+    for k in &order {
+        let found: Vec<Option<Value>> = reports
+            .iter()
+            .map(|(_, r)| rows(r).into_iter().find(|c| &key(c) == k))
+            .collect();
+        let Some(any) = found.iter().flatten().next_back() else {
+            continue;
+        };
+        let seed = if k.2.is_empty() {
+            num(&any["reference"])
+        } else {
+            let op = if any["kind"] == "greater_than" {
+                ">"
+            } else {
+                "<"
+            };
+            format!("{op} {}", k.2)
+        };
+        md.push_str(&format!("| {} | {} | {} |", k.0, k.1, seed));
+        for f in &found {
+            md.push_str(&format!(
+                " {} |",
+                f.as_ref().map_or("–".to_string(), |c| num(&c["value"]))
+            ));
+        }
+        let verdict = match any["pass"].as_bool() {
+            Some(true) => "pass",
+            Some(false) => "FAIL",
+            None => "–",
+        };
+        let basis = if any["calibrated_by"].is_string() {
+            "calibrated"
+        } else {
+            "predicted"
+        };
+        md.push_str(&format!(" {verdict} | {basis} |\n"));
+    }
+    md
+}
+
+/// The verification cases of a report (`summary.json`) as the table `docs/verification.md`
+/// quotes: case, metric, splat's value, the criterion and the verdict.
+pub fn verification_table(report: &serde_json::Value) -> String {
+    let mut md =
+        String::from("| case | metric | splat | criterion | verdict |\n|---|---|---|---|---|\n");
+    for c in report["verification"].as_array().into_iter().flatten() {
+        let op = if c["kind"] == "greater_than" {
+            ">"
+        } else {
+            "<"
+        };
+        let num =
+            |v: &serde_json::Value| v.as_f64().map_or("missing".to_string(), |x| num_sig(x, 3));
+        md.push_str(&format!(
+            "| {} | {} | {} | {op} {} | {} |\n",
+            c["case"].as_str().unwrap_or(""),
+            c["metric"].as_str().unwrap_or(""),
+            num(&c["value"]),
+            num(&c["reference"]),
+            match c["pass"].as_bool() {
+                Some(true) => "pass",
+                Some(false) => "FAIL",
+                None => "–",
+            }
+        ));
+    }
+    md
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

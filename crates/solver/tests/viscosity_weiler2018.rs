@@ -174,7 +174,7 @@ fn random_field_keeps_momentum(seed: u64, mu: f64, jitter: f64, corrected: bool)
 
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(8))]
-    /// Issue 3: a free blob with random velocities (and jittered positions) keeps its linear
+    /// A free blob with random velocities (and jittered positions) keeps its linear
     /// and angular momentum under the viscosity solve to 1e-10 relative, for any viscosity,
     /// with and without the quartic moment correction.
     #[test]

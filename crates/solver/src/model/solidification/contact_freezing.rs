@@ -43,8 +43,8 @@ pub struct FreezingRange {
 #[derive(Clone, Copy, Debug, Default)]
 struct Found {
     /// First touch this step: the particle's own front constant (0: the contact freezes
-    /// nothing).
-    touched: Option<f64>,
+    /// nothing) and whether a wall or substrate particle gave it.
+    touched: Option<(f64, bool)>,
     /// Freezes now, with this crust record (column wetting time, K, depth).
     freeze: Option<(f64, f64, f64)>,
     /// Touches a colder wall or substrate particle.
@@ -65,6 +65,10 @@ pub struct ContactFreezing {
     rate: Vec<f64>,
     /// Rigid: depth of its centre in its crust column [m].
     depth: Vec<f64>,
+    /// Fluid: 1 when its clock was started by a wall or substrate particle, 0 by frozen
+    /// droplet material (a later wall touch restarts it: the substrate's crust, not the
+    /// warm frozen rim's, grows under it).
+    by_wall: Vec<f64>,
     found: Vec<Found>,
 }
 
@@ -95,14 +99,19 @@ impl ContactFreezing {
     /// Bytes held.
     pub fn heap_bytes(&self) -> usize {
         use crate::buffer::bytes;
-        bytes(&self.time) + bytes(&self.rate) + bytes(&self.depth) + bytes(&self.found)
+        bytes(&self.time)
+            + bytes(&self.rate)
+            + bytes(&self.depth)
+            + bytes(&self.by_wall)
+            + bytes(&self.found)
     }
 
-    /// Visits the state for checkpoints: its length, then time, rate and depth by id.
+    /// Visits the state for checkpoints: its length, then time, rate, depth and by_wall by
+    /// id.
     pub fn visit(&self, visit: &mut dyn FnMut(crate::stage::StateValue)) {
         use crate::stage::StateValue;
         visit(StateValue::Integer(self.time.len() as u32));
-        for v in [&self.time, &self.rate, &self.depth] {
+        for v in [&self.time, &self.rate, &self.depth, &self.by_wall] {
             for &x in v {
                 visit(StateValue::Real(x));
             }
@@ -119,10 +128,15 @@ impl ContactFreezing {
     ) -> Result<(), String> {
         let n = *u.get(*ku).ok_or("contact freezing: state ends early")? as usize;
         *ku += 1;
-        if f.len() < *kf + 3 * n {
+        if f.len() < *kf + 4 * n {
             return Err("contact freezing: state ends early".into());
         }
-        for v in [&mut self.time, &mut self.rate, &mut self.depth] {
+        for v in [
+            &mut self.time,
+            &mut self.rate,
+            &mut self.depth,
+            &mut self.by_wall,
+        ] {
             v.clear();
             v.extend_from_slice(&f[*kf..*kf + n]);
             *kf += n;
@@ -192,6 +206,7 @@ impl ContactFreezing {
         crate::buffer::resize_exact(&mut self.time, ids, f64::INFINITY);
         crate::buffer::resize_exact(&mut self.rate, ids, 0.0);
         crate::buffer::resize_exact(&mut self.depth, ids, 0.0);
+        crate::buffer::resize_exact(&mut self.by_wall, ids, 0.0);
         crate::buffer::resize_exact(&mut self.found, n, Found::default());
         let (radius, touch) = (0.5 * spacing, TOUCH * spacing);
         let mut found = std::mem::take(&mut self.found);
@@ -216,9 +231,10 @@ impl ContactFreezing {
                 Frozen(usize),
             }
             let mut near: Option<(f64, Solid)> = None;
-            let mut closer = |r: f64, s: Solid| {
-                if near.is_none_or(|(d, _)| r < d) {
-                    near = Some((r, s));
+            let mut near_wall: Option<(f64, Solid)> = None;
+            let closer = |n: &mut Option<(f64, Solid)>, r: f64, s: Solid| {
+                if n.is_none_or(|(d, _)| r < d) {
+                    *n = Some((r, s));
                 }
             };
             let (ks, _) = nb.boundary.of(i);
@@ -232,7 +248,8 @@ impl ContactFreezing {
                 };
                 if cold {
                     let r = domain.delta(&xi, &solids.x[k]).norm();
-                    closer(r, Solid::Boundary(k));
+                    closer(&mut near, r, Solid::Boundary(k));
+                    closer(&mut near_wall, r, Solid::Boundary(k));
                     out.grip |= r <= touch;
                 }
             }
@@ -247,7 +264,7 @@ impl ContactFreezing {
                 }
                 let r = domain.delta(&xi, &pr.x[j]).norm();
                 if pr.temperature[j] < ts {
-                    closer(r, Solid::Frozen(j));
+                    closer(&mut near, r, Solid::Frozen(j));
                 }
                 let jd = pr.id[j] as usize;
                 let (tw, k) = (this.time[jd], this.rate[jd]);
@@ -262,11 +279,18 @@ impl ContactFreezing {
             }
             let id = pr.id[i] as usize;
             let (mut tw, mut k) = (this.time[id], this.rate[id]);
-            if let Some((r, solid)) = near
-                && r <= touch
-                && !tw.is_finite()
-            {
-                // First touch: the front constant of this melt on this solid.
+            // The clock starts at the first touch, and again at the first touch of a wall or
+            // substrate particle after one of frozen droplet material.
+            let wall_now = near_wall.filter(|n| n.0 <= touch);
+            let start = if !tw.is_finite() {
+                wall_now.or(near.filter(|n| n.0 <= touch))
+            } else if this.by_wall[id] == 0.0 {
+                wall_now
+            } else {
+                None
+            };
+            if let Some((_, solid)) = start {
+                // The front constant of this melt on this solid.
                 let substrate = match solid {
                     Solid::Boundary(k) => match solids.wall_temperature[solids.wall[k] as usize] {
                         Some(tw) => Substrate::Held(tw),
@@ -290,7 +314,7 @@ impl ContactFreezing {
                     substrate,
                 );
                 tw = now;
-                out.touched = Some(k);
+                out.touched = Some((k, matches!(solid, Solid::Boundary(_))));
             }
             // The particle's own crust, grown from the nearest colder solid.
             if let Some((r, _)) = near
@@ -312,9 +336,10 @@ impl ContactFreezing {
         crate::buffer::resize_exact(pinned, n, false);
         for (i, (f, pin)) in self.found.iter().zip(pinned.iter_mut()).enumerate() {
             let id = p.id[i] as usize;
-            if let Some(k) = f.touched {
+            if let Some((k, wall)) = f.touched {
                 self.time[id] = now;
                 self.rate[id] = k;
+                self.by_wall[id] = if wall { 1.0 } else { 0.0 };
             }
             p.grip[i] = f.grip;
             *pin = f.freeze.is_some();
