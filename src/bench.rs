@@ -31,7 +31,7 @@ pub struct BenchOptions {
     pub n: usize,
     /// Steps to time.
     pub steps: usize,
-    /// Fixed time step [s].
+    /// Fixed time step \[s\].
     pub dt: f64,
     /// Whether the pressure force's kernel gradients are renormalised (off by default, as in
     /// case files).

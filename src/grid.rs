@@ -13,7 +13,7 @@ pub struct HashGrid<T> {
 }
 
 impl<T> HashGrid<T> {
-    /// An empty grid of cell side `cell` [m].
+    /// An empty grid of cell side `cell` \[m\].
     pub fn new(cell: f64) -> Self {
         Self {
             cell,

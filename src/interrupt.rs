@@ -7,10 +7,10 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// Monotonic time of the first signal [ns] (+1, so that 0 means none yet).
+/// Monotonic time of the first signal \[ns\] (+1, so that 0 means none yet).
 static FIRST: AtomicU64 = AtomicU64::new(0);
 
-/// A second signal sooner than this after the first is a duplicate [ns].
+/// A second signal sooner than this after the first is a duplicate \[ns\].
 pub const REPEAT_WINDOW_NS: u64 = 500_000_000;
 
 fn monotonic_ns() -> u64 {
@@ -26,7 +26,7 @@ fn monotonic_ns() -> u64 {
         .wrapping_add(1)
 }
 
-/// Whether a signal at `now` [ns], after a first one at `first`, asks to exit at once.
+/// Whether a signal at `now` \[ns\], after a first one at `first`, asks to exit at once.
 fn exits_now(first: u64, now: u64) -> bool {
     now.saturating_sub(first) >= REPEAT_WINDOW_NS
 }

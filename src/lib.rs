@@ -1,5 +1,14 @@
 //! splat: the case runner around the `splat-solver` SPH core. It reads a case file, builds
 //! the scene, drives the solver and writes metrics, series and ParaView frames.
+//!
+//! What lives where:
+//! - [`case`]: the case-file schema, loader and validation; [`material`]: material files;
+//!   [`surface`]: rough surfaces from height maps or seeded fields.
+//! - [`scene`]: a solver built from a case at a level (`splat check`'s counts and estimates).
+//! - [`run`]: `splat run`, with [`checkpoint`], [`interrupt`] and [`diagnose`] for long runs;
+//!   [`reproduce`]: `splat reproduce`; [`bench`](mod@bench): `splat bench`.
+//! - [`analysis`] and [`metrics`]: what a run measures; [`grid`]: their neighbour queries.
+//! - [`io`]: atomic writes and ParaView files; [`report`]: the reproduction report.
 
 pub mod analysis;
 pub mod bench;

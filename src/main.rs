@@ -24,13 +24,13 @@ enum Command {
         /// Case file (TOML).
         case: PathBuf,
         /// Resolution level: smoke, coarse or paper.
-        #[arg(long, default_value = "coarse")]
+        #[arg(long, value_name = "LEVEL", default_value = "coarse")]
         level: Level,
         /// Output directory (default runs/<case name>/<level>).
-        #[arg(long)]
+        #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores).
-        #[arg(long)]
+        #[arg(long, value_name = "N")]
         threads: Option<usize>,
         /// Skip the VTU frames.
         #[arg(long)]
@@ -41,8 +41,8 @@ enum Command {
         /// Continue from the newest complete checkpoint in the output directory.
         #[arg(long)]
         resume: bool,
-        /// Wall time between checkpoints in seconds (0: after every step; default 600).
-        #[arg(long, default_value_t = splat::run::DEFAULT_CHECKPOINT_EVERY, conflicts_with = "no_checkpoints")]
+        /// Wall time between checkpoints \[s\] (0: after every step).
+        #[arg(long, value_name = "SECONDS", default_value_t = splat::run::DEFAULT_CHECKPOINT_EVERY, conflicts_with = "no_checkpoints")]
         checkpoint_every: f64,
         /// Write no checkpoints.
         #[arg(long)]
@@ -51,61 +51,59 @@ enum Command {
     /// Run every case in cases/paper/, each into DIR/<case name>/.
     Reproduce {
         /// Resolution level: smoke, coarse or paper.
-        #[arg(long, default_value = "coarse")]
+        #[arg(long, value_name = "LEVEL", default_value = "coarse")]
         level: Level,
         /// Output directory (default reports/<level>).
-        #[arg(long)]
+        #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Only these cases (comma-separated names, e.g. flat_wall,preheated_300K).
-        #[arg(long)]
+        /// Only these cases, comma-separated (e.g. flat_wall,preheated_300K).
+        #[arg(long, value_name = "NAMES")]
         only: Option<String>,
-        /// Only every N-th case starting at the K-th (1-based), e.g. 2/3, for job arrays.
-        #[arg(long)]
+        /// Every N-th case from the K-th (1-based), for job arrays.
+        #[arg(long, value_name = "K/N")]
         shard: Option<String>,
         /// Folder of the paper cases.
-        #[arg(long, default_value = "cases/paper")]
+        #[arg(long, value_name = "DIR", default_value = "cases/paper")]
         cases: PathBuf,
         /// Folder of the verification cases (run into DIR/verification/).
-        #[arg(long, default_value = "cases/verification")]
+        #[arg(long, value_name = "DIR", default_value = "cases/verification")]
         verification: PathBuf,
         /// Level of the verification cases (default: --level).
-        #[arg(long)]
+        #[arg(long, value_name = "LEVEL")]
         verification_level: Option<Level>,
         /// Skip the verification cases.
         #[arg(long)]
         no_verification: bool,
         /// Folder of paper.toml and analytic.toml.
-        #[arg(long, default_value = "reference")]
+        #[arg(long, value_name = "DIR", default_value = "reference")]
         reference: PathBuf,
-        /// Continue an interrupted reproduction: keep finished cases, resume cases with
-        /// checkpoints, start the rest.
+        /// Continue: keep finished cases, resume checkpointed ones, start the rest.
         #[arg(long)]
         resume: bool,
         /// Worker threads (default: all cores).
-        #[arg(long)]
+        #[arg(long, value_name = "N")]
         threads: Option<usize>,
         /// Skip the VTU frames.
         #[arg(long)]
         no_frames: bool,
     },
-    /// Render DIR/index.md, index.html, summary.json and figures from the outputs in DIR
-    /// (merging shards) without running anything.
+    /// Render DIR's report from the runs in it (merges shards; runs nothing).
     Report {
         /// The reproduction folder.
         dir: PathBuf,
         /// Folder of the paper cases (for paper-level particle counts).
-        #[arg(long, default_value = "cases/paper")]
+        #[arg(long, value_name = "DIR", default_value = "cases/paper")]
         cases: PathBuf,
         /// Folder of paper.toml and analytic.toml.
-        #[arg(long, default_value = "reference")]
+        #[arg(long, value_name = "DIR", default_value = "reference")]
         reference: PathBuf,
     },
     /// Validate a case and print its particle counts, estimated steps and memory.
     Check {
         /// Case file (TOML).
         case: PathBuf,
-        /// Resolution level.
-        #[arg(long, default_value = "coarse")]
+        /// Resolution level: smoke, coarse or paper.
+        #[arg(long, value_name = "LEVEL", default_value = "coarse")]
         level: Level,
         /// Print one JSON object.
         #[arg(long)]
@@ -119,20 +117,19 @@ enum Command {
         /// Steps to time.
         #[arg(long, default_value_t = 400)]
         steps: usize,
-        /// Fixed time step [s].
+        /// Fixed time step \[s\].
         #[arg(long, default_value_t = 1e-3)]
         dt: f64,
         /// Worker threads (default: all cores).
-        #[arg(long)]
+        #[arg(long, value_name = "N")]
         threads: Option<usize>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
-        /// Renormalise the pressure force's kernel gradients (off by default, as in case
-        /// files).
+        /// Renormalise the pressure force's kernel gradients (as case files can).
         #[arg(long)]
         gradient_correction: bool,
-        /// Add Weiler 2018 implicit viscosity (mu = 10 Pa s, case-file CG defaults).
+        /// Add Weiler 2018 implicit viscosity (mu = 10 Pa s).
         #[arg(long)]
         viscosity: bool,
         /// Add XSPH (coefficient 0.05).
@@ -144,10 +141,10 @@ enum Command {
         /// --viscosity --surface-tension --xsph.
         #[arg(long)]
         all: bool,
-        /// Add Brookshaw conduction (water; block at 350 K, walls held at 300 K).
+        /// Add Brookshaw conduction (block at 350 K, walls held at 300 K).
         #[arg(long)]
         heat: bool,
-        /// Replace the floor by a 280 x 280 x 24 conducting substrate (14 m box; implies --heat).
+        /// Replace the floor by a 280 x 280 x 24 substrate (implies --heat).
         #[arg(long)]
         substrate: bool,
     },

@@ -81,9 +81,50 @@ fn stem(p: &Path) -> String {
         .unwrap_or_default()
 }
 
+/// Cost of one particle in one step on one thread \[s\]: fluid, substrate and wall particles.
+/// Fitted to the paper cases' wall times on a 2-core machine (docs/benchmarks.md); with
+/// `splat check`'s step estimate the total is good to about a factor of two.
+const COST_PER_STEP: [f64; 3] = [2.0e-6, 1.6e-7, 3.0e-8];
+
+/// Estimated wall time \[s\] of `files` on `threads` threads (cases that do not load count
+/// nothing: their error comes when they run).
+pub fn estimate_seconds(files: &[PathBuf], opts: &ReproduceOptions, threads: usize) -> f64 {
+    let mut total = 0.0;
+    for file in files {
+        let verify = opts
+            .verification
+            .as_ref()
+            .is_some_and(|v| file.starts_with(v));
+        let level = if verify {
+            opts.verification_level
+        } else {
+            opts.level
+        };
+        let Ok(r) = load_case(file).and_then(|c| crate::scene::check(&c, level)) else {
+            continue;
+        };
+        let [f, s, w] = COST_PER_STEP;
+        total += r.estimated_steps as f64
+            * (f * r.fluid_particles as f64
+                + s * r.substrate_particles as f64
+                + w * r.boundary_particles as f64);
+    }
+    total / threads.max(1) as f64
+}
+
 /// Runs the selected cases one after the other; a failing case does not stop the others.
 pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
     let files = select(opts)?;
+    let threads = rayon::current_num_threads();
+    let secs = estimate_seconds(&files, opts, threads);
+    eprintln!(
+        "splat reproduce: {} cases at the {} level, threads: {threads}, estimated {:.0} min \
+         (within about a factor of two); report: {}",
+        files.len(),
+        opts.level,
+        (secs / 60.0).max(1.0),
+        opts.out.join("index.html").display()
+    );
     let mut outcomes = Vec::new();
     for (i, file) in files.iter().enumerate() {
         let name = stem(file);

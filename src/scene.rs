@@ -38,7 +38,7 @@ pub const BYTES_PER_WALL: usize = 140;
 /// before the fluid lists kept W_ij).
 pub const BYTES_PER_SUBSTRATE: usize = 220;
 
-/// The memory budget [B]: 1 KiB per fluid particle and 256 B per static (wall or
+/// The memory budget \[B\]: 1 KiB per fluid particle and 256 B per static (wall or
 /// substrate) particle. `splat check` and `splat bench` print peak memory against it.
 pub fn memory_budget_bytes(fluid: usize, static_particles: usize) -> usize {
     1024 * fluid + 256 * static_particles
@@ -58,7 +58,7 @@ pub struct Particles {
 
 /// The particles of one fluid body at lattice spacing 2r.
 pub struct BodySample {
-    /// Positions [m].
+    /// Positions \[m\].
     pub x: Vec<Vec3>,
     /// Initial velocity [m/s].
     pub v: Vec3,
@@ -66,7 +66,7 @@ pub struct BodySample {
     pub material: u16,
     /// Rest density [kg/m^3].
     pub density: f64,
-    /// Initial temperature [K].
+    /// Initial temperature \[K\].
     pub temperature: f64,
 }
 
@@ -591,7 +591,7 @@ fn wall_point(wall: &Wall, x: Vec3) -> WallPoint {
     }
 }
 
-/// The solidus of a material from a file: liquidus - mushy range [K].
+/// The solidus of a material from a file: liquidus - mushy range \[K\].
 fn solidus(m: &crate::case::Material) -> Option<f64> {
     let file = m.loaded.as_ref()?;
     Some(file.liquidus - m.mushy_range.unwrap_or(file.mushy_range))
@@ -660,13 +660,13 @@ pub struct CheckReport {
 pub struct SurfaceReport {
     /// `walls[k]` or `substrates[j]`.
     pub owner: String,
-    /// The `ra` asked for [m] (generated surfaces).
+    /// The `ra` asked for \[m\] (generated surfaces).
     pub ra_target: Option<f64>,
-    /// Profile Ra of the height field [m].
+    /// Profile Ra of the height field \[m\].
     pub ra: f64,
-    /// Profile Ra as the particle lattice resolves it [m].
+    /// Profile Ra as the particle lattice resolves it \[m\].
     pub ra_sampled: f64,
-    /// Lowest and highest height [m].
+    /// Lowest and highest height \[m\].
     pub z_min: f64,
     pub z_max: f64,
     /// Undercut pockets.

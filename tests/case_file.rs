@@ -938,10 +938,20 @@ fn streams_expand_reproducibly_and_validate() {
     for c in centers(&a) {
         assert!((0.2..0.8).contains(&c[0]) && (0.2..0.8).contains(&c[1]) && c[2] == 0.7);
     }
-    assert_fails(
-        &stream(1, "").replace("count = 3", "count = 0"),
-        "streams[0].count",
-    );
+    // Counts beyond the bound are refused before the stream is expanded (a billion
+    // droplets would need about 128 GB), and counts beyond u32 do not parse.
+    for n in [
+        "0",
+        "20000",
+        "1000000000",
+        "4294967295",
+        "18446744073709551615",
+    ] {
+        assert_fails(
+            &stream(1, "").replace("count = 3", &format!("count = {n}")),
+            "streams[0].count",
+        );
+    }
     assert_fails(
         &stream(1, "").replace("\ninterval = 0.1", "\ninterval = -1.0"),
         "streams[0].interval",

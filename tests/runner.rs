@@ -690,6 +690,13 @@ fn reproduce_runs_every_paper_case_at_smoke() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // It says at the start how long it expects to take and where the report will be.
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let first = stderr.lines().next().unwrap_or("");
+    assert!(
+        first.contains("estimated") && first.contains(" min") && first.contains("index.html"),
+        "{first}"
+    );
     let stdout = String::from_utf8_lossy(&o.stdout);
     let cases: Vec<String> = std::fs::read_dir("cases/paper")
         .unwrap()
@@ -1054,6 +1061,28 @@ fn report_compares_every_entry(out: &Path, o: &std::process::Output) {
         );
     }
     assert!(out.join("figures/spread_factor.png").exists());
+    // One figure per seed figure, written and non-empty, each beside the seed's caption
+    // and splat's numbers in the report.
+    let seed = summary["seed_figures"].as_array().unwrap();
+    let names: Vec<&str> = seed.iter().map(|f| f["figure"].as_str().unwrap()).collect();
+    assert_eq!(names, ["Fig. 3", "Fig. 4", "Fig. 5", "Fig. 6", "Fig. 7"]);
+    let md = std::fs::read_to_string(out.join("index.md")).unwrap();
+    for f in seed {
+        let file = f["file"].as_str().unwrap();
+        for ext in ["png", "svg"] {
+            let p = out.join(file).with_extension(ext);
+            let len = std::fs::metadata(&p).map_or(0, |m| m.len());
+            assert!(len > 10_000, "{} is {len} bytes", p.display());
+        }
+        assert!(md.contains(&format!("]({file})")), "index.md shows {file}");
+        assert!(
+            md.contains(f["seed"].as_str().unwrap()),
+            "the seed's statement"
+        );
+        let numbers = f["splat"].as_str().unwrap();
+        assert!(!numbers.contains("missing"), "{file}: {numbers}");
+        assert!(html.contains(&format!("alt=\"{}\"", f["figure"].as_str().unwrap())));
+    }
     assert!(out.join("index.md").exists());
     // `splat report DIR` re-renders the same summary without running anything.
     let again = splat().arg("report").arg(out).output().unwrap();

@@ -7,11 +7,11 @@ use splat_solver::state::Phase;
 mod thermal;
 pub use thermal::{Conduction1d, ContactTemperature, Stefan};
 
-/// Geometry of a hydrostatic column: floor height [m] and base area [m^2], from the case's
+/// Geometry of a hydrostatic column: floor height \[m\] and base area [m^2], from the case's
 /// first box wall (the column fills its base), else from the fluid bodies' bounding box.
 #[derive(Clone, Copy, Debug)]
 pub struct Column {
-    /// z of the floor surface [m].
+    /// z of the floor surface \[m\].
     pub floor: f64,
     /// Base area [m^2].
     pub area: f64,
@@ -114,7 +114,7 @@ pub fn hydrostatic_pressure_error(solver: &Solver, column: &Column, gravity: f64
     profile.error()
 }
 
-/// Kernel average of the pressure around fluid particle i [Pa].
+/// Kernel average of the pressure around fluid particle i \[Pa\].
 pub fn shepard_pressure(solver: &Solver, i: usize) -> f64 {
     let p = &solver.particles;
     let (k, d) = (solver.kernel(), solver.domain());
@@ -142,7 +142,7 @@ pub fn max_speed(solver: &Solver) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Dam-break surge front: the largest x of a fluid particle plus its radius [m].
+/// Dam-break surge front: the largest x of a fluid particle plus its radius \[m\].
 pub fn front_x(solver: &Solver) -> f64 {
     let p = &solver.particles;
     let r = solver.params().particle_radius;
@@ -186,9 +186,9 @@ pub fn poiseuille_error(solver: &Solver, channel: [f64; 2], g: f64, nu: &[f64]) 
 /// the floor, initial speed U and kinematic viscosity nu of `fluid[0]`.
 #[derive(Clone, Copy, Debug)]
 pub struct SlidingFilm {
-    /// z of the floor [m].
+    /// z of the floor \[m\].
     pub floor: f64,
-    /// Film thickness above the floor [m].
+    /// Film thickness above the floor \[m\].
     pub thickness: f64,
     /// Initial speed along x [m/s].
     pub speed: f64,
@@ -312,7 +312,7 @@ pub struct TurningPoints {
     threshold: f64,
     /// Current running extreme (time, value) and whether it is a maximum.
     current: Option<(f64, f64, bool)>,
-    /// Times of the turning points [s].
+    /// Times of the turning points \[s\].
     pub times: Vec<f64>,
 }
 
@@ -344,7 +344,7 @@ impl TurningPoints {
         }
     }
 
-    /// The period [s], if at least three turning points were seen.
+    /// The period \[s\], if at least three turning points were seen.
     pub fn period(&self) -> Option<f64> {
         (self.times.len() >= 3).then(|| self.times[2] - self.times[0])
     }
@@ -387,7 +387,7 @@ impl Surface {
         }
     }
 
-    /// Height of x above the surface [m] (negative inside a rough solid).
+    /// Height of x above the surface \[m\] (negative inside a rough solid).
     pub fn height(&self, x: &splat_solver::Vec3) -> f64 {
         match self {
             Surface::Plane(z) => x.z - z,
@@ -396,7 +396,7 @@ impl Surface {
     }
 }
 
-/// Highest temperature of the substrate's contact layer [K]: substrate particles within one
+/// Highest temperature of the substrate's contact layer \[K\]: substrate particles within one
 /// lattice spacing below the top of `substrates[0]` (below its rough surface, if it has
 /// one; 0 without a substrate).
 pub fn interface_temperature(solver: &Solver, case: &Case) -> f64 {

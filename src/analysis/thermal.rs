@@ -11,11 +11,11 @@ use splat_solver::state::Phase;
 /// B_n = 2 / (n pi) ((T0 - T1)(1 - (-1)^n) + (T2 - T1)(-1)^n).
 #[derive(Clone, Debug)]
 pub struct Conduction1d {
-    /// Wall surfaces [m].
+    /// Wall surfaces \[m\].
     pub z: [f64; 2],
-    /// Wall temperatures [K].
+    /// Wall temperatures \[K\].
     pub t_wall: [f64; 2],
-    /// Initial temperature [K].
+    /// Initial temperature \[K\].
     pub t0: f64,
     /// Thermal diffusivity [m^2/s].
     pub alpha: f64,
@@ -36,7 +36,7 @@ impl Conduction1d {
         })
     }
 
-    /// The exact temperature at height z and time t [K].
+    /// The exact temperature at height z and time t \[K\].
     pub fn exact(&self, z: f64, t: f64) -> f64 {
         let l = self.z[1] - self.z[0];
         let xi = (z - self.z[0]) / l;
@@ -103,9 +103,9 @@ fn layers(solver: &Solver, z0: f64, s: f64) -> Vec<(f64, f64)> {
 /// the front is read off the layer-averaged temperature profile.
 #[derive(Clone, Debug)]
 pub struct Stefan {
-    /// Wall surface z [m].
+    /// Wall surface z \[m\].
     pub surface: f64,
-    /// Front temperature: the middle of the mushy range [K].
+    /// Front temperature: the middle of the mushy range \[K\].
     pub t_front: f64,
     /// Neumann's lambda [-].
     pub lambda: f64,
@@ -172,7 +172,7 @@ impl Stefan {
     }
 
     /// The frozen thickness: the rest volume of the rigid particles over the area of the
-    /// first fluid body's footprint [m] (periodic in x and y: the slab covers it).
+    /// first fluid body's footprint \[m\] (periodic in x and y: the slab covers it).
     pub fn crust(&self, solver: &Solver, area: f64) -> f64 {
         let p = &solver.particles;
         let v: f64 = (0..p.len())
@@ -203,20 +203,20 @@ impl Stefan {
     }
 }
 
-/// Two half-spaces at T_a (fluid[0], below z = `interface`) and T_b (fluid[1], above) with
+/// Two half-spaces at T_a (fluid\[0\], below z = `interface`) and T_b (fluid\[1\], above) with
 /// constant properties put in contact: the interface holds (e_a T_a + e_b T_b) / (e_a + e_b)
 /// with effusivities e = sqrt(lambda rho c). The particles' interface temperature is
 /// extrapolated from the two layers beside the interface with flux continuity,
 /// (lambda_a T_1 + lambda_b T_2) / (lambda_a + lambda_b).
 #[derive(Clone, Debug)]
 pub struct ContactTemperature {
-    /// Interface z [m].
+    /// Interface z \[m\].
     pub interface: f64,
     /// Conductivities below and above [W/(m K)].
     pub lambda: [f64; 2],
-    /// The exact interface temperature [K].
+    /// The exact interface temperature \[K\].
     pub exact: f64,
-    /// Initial temperature difference |T_a - T_b| [K].
+    /// Initial temperature difference |T_a - T_b| \[K\].
     pub difference: f64,
 }
 
@@ -248,7 +248,7 @@ impl ContactTemperature {
         })
     }
 
-    /// The particles' interface temperature [K] (fluid and substrate particles alike).
+    /// The particles' interface temperature \[K\] (fluid and substrate particles alike).
     pub fn measured(&self, solver: &Solver) -> f64 {
         let s = 2.0 * solver.params().particle_radius;
         let p = &solver.particles;

@@ -94,6 +94,11 @@ pub fn parse_case(text: &str, file: &Path) -> Result<Case, CaseError> {
         message: e.to_string().trim_end().to_string(),
     })?;
     case.source = file.to_path_buf();
+    validate::streams(&case).map_err(|b| CaseError::Invalid {
+        file: file.to_path_buf(),
+        field: b.field,
+        message: b.message,
+    })?;
     let streamed: Vec<FluidBody> = case.streams.iter().flat_map(|s| s.bodies()).collect();
     case.fluid.extend(streamed);
     crate::material::resolve(&mut case).map_err(|(field, message)| CaseError::Invalid {

@@ -134,7 +134,7 @@ impl Levels {
         }
     }
 
-    /// Sets the particle radius of `level` [m] (defining the level if needed).
+    /// Sets the particle radius of `level` \[m\] (defining the level if needed).
     pub fn set_radius(&mut self, level: Level, particle_radius: f64) {
         let spec = Some(LevelSpec { particle_radius });
         match level {
@@ -446,7 +446,7 @@ pub enum FluidBody {
 }
 
 impl FluidBody {
-    /// Time at which the body appears [s].
+    /// Time at which the body appears \[s\].
     pub fn release_time(&self) -> f64 {
         match self {
             FluidBody::Block { release_time, .. } | FluidBody::Sphere { release_time, .. } => {
@@ -455,7 +455,7 @@ impl FluidBody {
         }
     }
 
-    /// Initial temperature of the body [K].
+    /// Initial temperature of the body \[K\].
     pub fn temperature(&self) -> f64 {
         match self {
             FluidBody::Block { temperature, .. } | FluidBody::Sphere { temperature, .. } => {
@@ -529,7 +529,7 @@ pub enum Wall {
     },
     /// Terrain `z = h(x, y)` on a uniform grid; fluid above.
     HeightField {
-        /// `(x, y)` of `heights[0][0]` in m. Required; finite.
+        /// `(x, y)` of `heights[0]\[0\]` in m. Required; finite.
         origin: [f64; 2],
         /// Grid spacing along x and y in m. Required; both > 0.
         spacing: [f64; 2],
@@ -554,7 +554,7 @@ impl Wall {
         }
     }
 
-    /// Temperature the wall is held at [K], if any.
+    /// Temperature the wall is held at \[K\], if any.
     pub fn temperature(&self) -> Option<f64> {
         match self {
             Wall::Box { temperature, .. } | Wall::Plane { temperature, .. } => *temperature,
@@ -732,7 +732,7 @@ pub enum Analysis {
     },
     /// Dam break: records the front position `front_x`.
     DamBreak {},
-    /// Planar Poiseuille flow along x between no-slip walls at z = channel[0] and channel[1]:
+    /// Planar Poiseuille flow along x between no-slip walls at z = channel\[0\] and channel\[1\]:
     /// compares the final velocity profile with the analytic parabola at the level's
     /// particle radius and at twice it.
     Poiseuille {
@@ -753,7 +753,7 @@ pub enum Analysis {
     /// Droplet shape: series and final metric `sphericity`.
     Sphericity {},
     /// Conduction across a slab between two walls held at temperatures (`walls[0]` the
-    /// lower at z = channel[0], `walls[1]` the upper at z = channel[1]), from the uniform
+    /// lower at z = channel\[0\], `walls[1]` the upper at z = channel\[1\]), from the uniform
     /// temperature of `fluid[0]`, against the Fourier-series solution, at the level's
     /// particle radius and at 2 and 4 times it.
     #[serde(rename = "conduction_1d")]

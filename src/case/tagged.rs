@@ -20,7 +20,7 @@ use super::schema::{Analysis, FluidBody, Roughness, Vec3, Wall};
 /// Default boundary particle layers of every wall.
 pub(super) const DEFAULT_LAYERS: u32 = 2;
 
-/// Default initial temperature of every fluid body [K].
+/// Default initial temperature of every fluid body \[K\].
 pub(super) const DEFAULT_TEMPERATURE: f64 = 300.0;
 
 /// Visitor reading a table as `R`, then converting it to `T`.

@@ -143,7 +143,6 @@ pub(super) fn validate(case: &mut Case) -> V {
     }
     corners("domain", &case.domain.min, &case.domain.max)?;
     materials(case)?;
-    streams(case)?;
     fluid(case)?;
     for (i, wall) in case.walls.iter_mut().enumerate() {
         self::wall(&format!("walls[{i}]"), wall)?;
@@ -488,7 +487,7 @@ fn wall(p: &str, wall: &mut Wall) -> V {
     }
 }
 
-/// A rough surface over a square of side at least `side` [m].
+/// A rough surface over a square of side at least `side` \[m\].
 fn roughness(p: &str, r: &Roughness, side: f64) -> V {
     match &r.height_map {
         Some(_) => {
@@ -550,7 +549,9 @@ fn roughness(p: &str, r: &Roughness, side: f64) -> V {
     Ok(())
 }
 
-fn streams(case: &Case) -> V {
+/// The streams, checked before they are expanded into droplets (a count beyond the bound
+/// is refused before anything is allocated for it).
+pub(super) fn streams(case: &Case) -> V {
     for (i, st) in case.streams.iter().enumerate() {
         let p = format!("streams[{i}]");
         if !(1..=10_000).contains(&st.count) {

@@ -52,11 +52,11 @@ impl<'a> Colour<'a> {
 pub struct Coating {
     /// Void volume fraction inside the envelope [-].
     pub porosity: f64,
-    /// Mean thickness of the covered columns [m].
+    /// Mean thickness of the covered columns \[m\].
     pub thickness_mean: f64,
     /// Covered columns over the region's columns [-].
     pub coverage: f64,
-    /// (x, y, z) [m] of the void voxels in the row of columns through the region's middle
+    /// (x, y, z) \[m\] of the void voxels in the row of columns through the region's middle
     /// (the section the report draws).
     pub section_voids: Vec<[f64; 3]>,
 }

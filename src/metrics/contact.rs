@@ -13,15 +13,15 @@ pub const BIN: f64 = 0.1;
 /// One radial bin of the contact layer at one time.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactBin {
-    /// Output time [s].
+    /// Output time \[s\].
     pub t: f64,
-    /// Inner radius of the bin [m] (from the splat's axis).
+    /// Inner radius of the bin \[m\] (from the splat's axis).
     pub r: f64,
     /// Droplet particles in the bin.
     pub particles: f64,
     /// Of those, the fraction that is rigid (frozen) [-].
     pub rigid_fraction: f64,
-    /// Mean temperature [K].
+    /// Mean temperature \[K\].
     pub temperature: f64,
     /// Mean radial velocity of the fluid ones [m/s] (0 without fluid).
     pub radial_velocity: f64,

@@ -3,18 +3,18 @@
 
 use std::collections::BTreeSet;
 
-/// Cells (i, j) of side `cell` [m] holding at least one particle: cell (i, j) covers
+/// Cells (i, j) of side `cell` \[m\] holding at least one particle: cell (i, j) covers
 /// [i s, (i + 1) s) x [j s, (j + 1) s).
 #[derive(Clone, Debug, Default)]
 pub struct Footprint {
-    /// Cell side [m].
+    /// Cell side \[m\].
     pub cell: f64,
     /// Filled cells.
     pub cells: BTreeSet<(i64, i64)>,
 }
 
 impl Footprint {
-    /// The footprint of points (x, y) [m] at cell side `cell`.
+    /// The footprint of points (x, y) \[m\] at cell side `cell`.
     pub fn of(points: impl Iterator<Item = [f64; 2]>, cell: f64) -> Self {
         let cells = points
             .map(|p| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64))
@@ -48,12 +48,12 @@ impl Footprint {
         self.cells.len() as f64 * self.cell * self.cell
     }
 
-    /// Diameter of the circle of the same area [m].
+    /// Diameter of the circle of the same area \[m\].
     pub fn equivalent_diameter(&self) -> f64 {
         (4.0 * self.area() / std::f64::consts::PI).sqrt()
     }
 
-    /// Perimeter [m]: the raster's edges between filled and empty cells, times pi / 4 (the
+    /// Perimeter \[m\]: the raster's edges between filled and empty cells, times pi / 4 (the
     /// staircase of a smooth convex curve is 4 / pi times its length on average over
     /// orientations, Cauchy-Crofton), so a disk reads its own perimeter.
     pub fn perimeter(&self) -> f64 {
@@ -78,7 +78,7 @@ impl Footprint {
         }
     }
 
-    /// Largest Feret (caliper) diameter [m]: the largest distance between cell corners,
+    /// Largest Feret (caliper) diameter \[m\]: the largest distance between cell corners,
     /// over the convex hull of the corners.
     pub fn max_feret(&self) -> f64 {
         let mut pts: Vec<(i64, i64)> = self

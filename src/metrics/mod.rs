@@ -25,7 +25,7 @@ pub struct SpreadTracker {
     /// (t, spread factor of everything deposited) at every output time.
     pub deposit_series: Vec<(f64, f64)>,
     mean_t0: Option<f64>,
-    /// Requested profile times still to take, ascending [s].
+    /// Requested profile times still to take, ascending \[s\].
     profile_times: Vec<f64>,
     /// Rows (t, z, temperature, n) of the vertical temperature profiles.
     pub profiles: Vec<[f64; 4]>,
@@ -36,11 +36,11 @@ pub struct SpreadTracker {
     /// deposited droplet particles, 2 droplet particles in flight, 3 substrate particles
     /// within one spacing of the section plane through the splat centre.
     pub snapshots: Vec<[f64; 6]>,
-    /// The build-up's void voxels in its middle section (x, y, z) [m], set by `finish`.
+    /// The build-up's void voxels in its middle section (x, y, z) \[m\], set by `finish`.
     pub voids: Vec<[f64; 3]>,
     /// The contact layer's radial bins at every output time (`contact.csv`).
     pub contact: Vec<contact::ContactBin>,
-    /// When the droplet first touches the surface [s], from the state at the first sample
+    /// When the droplet first touches the surface \[s\], from the state at the first sample
     /// (ballistic flight over its gap; None: not moving towards the surface).
     contact_time: Option<f64>,
 }
@@ -166,7 +166,7 @@ impl SpreadTracker {
     }
 
     /// Time until the first droplet particle comes within `splat::CONTACT` spacings of the
-    /// surface, flying straight at its velocity [s] (0 if one already is; None if nothing
+    /// surface, flying straight at its velocity \[s\] (0 if one already is; None if nothing
     /// moves towards the surface).
     fn time_to_contact(&self, solver: &Solver) -> Option<f64> {
         let p = &solver.particles;
@@ -331,7 +331,7 @@ impl SpreadTracker {
     }
 }
 
-/// Centroid (x, y) of a footprint's cells [m].
+/// Centroid (x, y) of a footprint's cells \[m\].
 fn centroid(fp: &footprint::Footprint) -> Option<(f64, f64)> {
     if fp.cells.is_empty() {
         return None;
@@ -344,7 +344,7 @@ fn centroid(fp: &footprint::Footprint) -> Option<(f64, f64)> {
     Some((sx / n, sy / n))
 }
 
-/// Mass-weighted mean temperature of the droplet particles still in the domain [K].
+/// Mass-weighted mean temperature of the droplet particles still in the domain \[K\].
 fn mean_temperature(solver: &Solver) -> f64 {
     let p = &solver.particles;
     let (mut m, mut mt) = (0.0, 0.0);

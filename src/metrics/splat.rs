@@ -16,7 +16,7 @@ pub const LINK: f64 = 2.0;
 /// Contact distance to the surface in lattice spacings.
 pub const CONTACT: f64 = 1.0;
 
-/// Labels of the connected clusters of `x` at distance `link` [m] (union-find over a cell
+/// Labels of the connected clusters of `x` at distance `link` \[m\] (union-find over a cell
 /// grid); the label of each point is the smallest index of its cluster.
 pub fn clusters(x: &[Vec3], link: f64) -> Vec<usize> {
     let mut grid = crate::grid::HashGrid::new(link);
@@ -54,7 +54,7 @@ pub struct Splat {
     pub footprint: Footprint,
     /// Mass outside the splat over the droplet mass [-].
     pub splash_fraction: f64,
-    /// Height of the splat above the surface [m]: 99th percentile of its particles' heights
+    /// Height of the splat above the surface \[m\]: 99th percentile of its particles' heights
     /// plus one particle radius.
     pub height: f64,
     /// Footprint cells whose column holds a splat particle in contact with the surface,
@@ -64,7 +64,7 @@ pub struct Splat {
 
 /// The splat of droplet particles at `x` (masses `mass`; `deposited[i]` false for
 /// particles that left the domain) above a surface whose height above a point is
-/// `height(x)`, at lattice spacing `s` [m].
+/// `height(x)`, at lattice spacing `s` \[m\].
 pub fn splat(
     x: &[Vec3],
     mass: &[f64],
@@ -126,7 +126,7 @@ pub fn splat(
     }
 }
 
-/// The end of spreading: the first time [s] at which `series` (time, value) comes within
+/// The end of spreading: the first time \[s\] at which `series` (time, value) comes within
 /// 1 % of its largest value (the splat stops growing there; a footprint that shrinks
 /// afterwards, by recoil or splash, does not move it).
 pub fn end_time(series: &[(f64, f64)]) -> Option<f64> {

@@ -41,11 +41,16 @@ macro_rules! both {
 
 type R = Result<(), String>;
 
+/// Font sizes [px at the PNG's native size]: tick labels, axis titles, captions.
+const TICK: u32 = 16;
+const DESC: u32 = 18;
+const CAPTION: u32 = 22;
+
 fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("plot: {e:?}")
 }
 
-/// Colour of temperature t [K] on a black-red-yellow-white scale over [lo, hi].
+/// Colour of temperature t \[K\] on a black-red-yellow-white scale over [lo, hi].
 pub fn heat_colour(t: f64, lo: f64, hi: f64) -> RGBColor {
     let u = ((t - lo) / (hi - lo)).clamp(0.0, 1.0);
     let stops = [
@@ -81,7 +86,7 @@ fn series_colour(k: usize) -> RGBColor {
 
 /// A line chart: `lines` (label, points), horizontal `marks` (label, y), axis labels.
 pub struct LineChart<'a> {
-    pub title: &'a str,
+    pub title: String,
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub lines: Vec<(String, Vec<(f64, f64)>)>,
@@ -124,15 +129,17 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
         );
         let (lx0, lx1) = (x0.log10() - 0.1, x1.log10() + 0.1);
         let mut ch = ChartBuilder::on(area)
-            .caption(c.title, ("sans-serif", 22))
+            .caption(&c.title, ("sans-serif", CAPTION))
             .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
+            .x_label_area_size(55)
+            .y_label_area_size(80)
             .build_cartesian_2d(lx0..lx1, ly0..ly1)
             .map_err(err)?;
         ch.configure_mesh()
             .x_desc(format!("log10 {}", c.x_label))
             .y_desc(format!("log10 {}", c.y_label))
+            .label_style(("sans-serif", TICK))
+            .axis_desc_style(("sans-serif", DESC))
             .draw()
             .map_err(err)?;
         for (k, (label, line)) in c.lines.iter().enumerate() {
@@ -150,6 +157,7 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
         }
         ch.configure_series_labels()
             .background_style(WHITE.mix(0.8))
+            .label_font(("sans-serif", TICK))
             .border_style(BLACK)
             .draw()
             .map_err(err)?;
@@ -157,15 +165,17 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
     }
     let pad = 0.05 * (y1 - y0).max(1e-12);
     let mut ch = ChartBuilder::on(area)
-        .caption(c.title, ("sans-serif", 22))
+        .caption(&c.title, ("sans-serif", CAPTION))
         .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
         .build_cartesian_2d(x0..x1, (y0 - pad).min(0.0)..y1 + pad)
         .map_err(err)?;
     ch.configure_mesh()
         .x_desc(c.x_label)
         .y_desc(c.y_label)
+        .label_style(("sans-serif", TICK))
+        .axis_desc_style(("sans-serif", DESC))
         .draw()
         .map_err(err)?;
     for (k, (label, line)) in c.lines.iter().enumerate() {
@@ -199,6 +209,7 @@ fn draw_lines<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) 
     }
     ch.configure_series_labels()
         .background_style(WHITE.mix(0.8))
+        .label_font(("sans-serif", TICK))
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
@@ -212,7 +223,7 @@ pub fn line_chart(base: &Path, c: &LineChart) -> R {
 
 /// A scatter map of points (a, b, temperature) [m, m, K] with marked points (voids).
 pub struct Map<'a> {
-    pub title: &'a str,
+    pub title: String,
     pub a_label: &'a str,
     pub b_label: &'a str,
     pub points: Vec<(f64, f64, f64)>,
@@ -222,7 +233,7 @@ pub struct Map<'a> {
 
 fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, m: &Map) -> R {
     area.fill(&WHITE).map_err(err)?;
-    let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 110);
+    let (main, bar) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 150);
     let um = |v: f64| v * 1e6;
     let all = m
         .points
@@ -246,15 +257,17 @@ fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, m: &Map) -> R {
     }
     let pad = 0.03 * (a1 - a0).max(b1 - b0).max(1e-9);
     let mut ch = ChartBuilder::on(&main)
-        .caption(m.title, ("sans-serif", 20))
+        .caption(&m.title, ("sans-serif", CAPTION))
         .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
         .build_cartesian_2d(a0 - pad..a1 + pad, b0 - pad..b1 + pad)
         .map_err(err)?;
     ch.configure_mesh()
         .x_desc(format!("{} [um]", m.a_label))
         .y_desc(format!("{} [um]", m.b_label))
+        .label_style(("sans-serif", TICK))
+        .axis_desc_style(("sans-serif", DESC))
         .draw()
         .map_err(err)?;
     let (lo, hi) = m.t_range;
@@ -270,18 +283,22 @@ fn draw_map<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, m: &Map) -> R {
             .map(|&(a, b)| Cross::new((um(a), um(b)), 3, BLUE.stroke_width(1))),
     )
     .map_err(err)?;
-    // Colour bar.
+    // Colour bar: its title with the unit on top, whole kelvins on the ticks.
     let mut cb = ChartBuilder::on(&bar)
-        .margin_top(40)
-        .margin_bottom(50)
-        .margin_right(10)
-        .y_label_area_size(55)
+        .caption("T [K]", ("sans-serif", DESC))
+        .margin_top(16)
+        .margin_bottom(60)
+        .margin_right(12)
+        .y_label_area_size(70)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
     cb.configure_mesh()
         .disable_x_mesh()
+        .disable_y_mesh()
         .disable_x_axis()
-        .y_desc("T [K]")
+        .y_labels(8)
+        .y_label_formatter(&|t| format!("{t:.0}"))
+        .label_style(("sans-serif", TICK))
         .draw()
         .map_err(err)?;
     let steps = 60;
@@ -302,6 +319,36 @@ pub fn map(base: &Path, m: &Map) -> R {
     both!(base, (900, 700), draw_map, m)
 }
 
+/// One panel of a figure of several.
+pub enum Panel<'a> {
+    Map(Map<'a>),
+    Line(LineChart<'a>),
+}
+
+fn draw_panels<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panels: &[Panel],
+    cols: usize,
+) -> R {
+    area.fill(&WHITE).map_err(err)?;
+    let rows = panels.len().div_ceil(cols);
+    for (a, p) in area.split_evenly((rows, cols)).iter().zip(panels) {
+        match p {
+            Panel::Map(m) => draw_map(a, m)?,
+            Panel::Line(c) => draw_lines(a, c)?,
+        }
+    }
+    Ok(())
+}
+
+/// Writes `panels`, `cols` to a row (900 x 700 px each), to `base.png` and `base.svg`.
+pub fn panels(base: &Path, panels: &[Panel], cols: usize) -> R {
+    let cols = cols.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(cols).max(1);
+    let size = (900 * cols as u32, 700 * rows as u32);
+    both!(base, size, draw_panels, panels, cols)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,7 +358,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("splat-fig-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let c = LineChart {
-            title: "spread",
+            title: "spread".into(),
             x_label: "t [s]",
             y_label: "spread factor [-]",
             lines: vec![("a".into(), vec![(0.0, 0.0), (1e-6, 2.0)])],
@@ -320,7 +367,7 @@ mod tests {
         };
         line_chart(&dir.join("line"), &c).unwrap();
         let m = Map {
-            title: "top",
+            title: "top".into(),
             a_label: "x",
             b_label: "y",
             points: vec![(0.0, 0.0, 300.0), (1e-5, 1e-5, 2500.0)],

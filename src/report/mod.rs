@@ -5,6 +5,7 @@
 
 pub mod figures;
 pub mod reference;
+pub mod seed_figures;
 pub mod write;
 
 use std::collections::BTreeMap;
@@ -42,6 +43,8 @@ pub struct Summary {
     pub convergence: Vec<LevelRow>,
     /// Figures written, relative to DIR.
     pub figures: Vec<String>,
+    /// The figures that stand beside the seed's Figs. 3 to 7.
+    pub seed_figures: Vec<seed_figures::SeedFigure>,
     /// Whether every comparison and verification passed.
     pub pass: bool,
 }
@@ -54,7 +57,7 @@ pub type Runs = BTreeMap<String, BTreeMap<String, f64>>;
 pub struct LevelRow {
     pub case: String,
     pub level: String,
-    /// Particle radius [m].
+    /// Particle radius \[m\].
     pub radius: f64,
     /// Spread factor at the end and at its largest [-].
     pub spread_factor: f64,
@@ -63,7 +66,7 @@ pub struct LevelRow {
     pub splash_fraction: f64,
     /// The splat's mass over everything deposited on the surface [-].
     pub splat_share_of_deposit: f64,
-    /// End of spreading from the start and from contact [s].
+    /// End of spreading from the start and from contact \[s\].
     pub spread_end_time: Option<f64>,
     pub spread_end_time_from_contact: Option<f64>,
 }
@@ -239,6 +242,7 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         .filter(|c| verification.contains_key(&c.case))
         .collect();
     let figures = write::figures(&opts.dir, &cases, &verification)?;
+    let seed_figures = seed_figures::seed_figures(&opts.dir, &cases)?;
     let convergence = level_rows(&opts.dir);
     let levels = cases
         .iter()
@@ -261,6 +265,7 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         verification: verif,
         convergence,
         figures,
+        seed_figures,
         pass,
     };
     write::documents(&opts.dir, &summary, &paper)?;

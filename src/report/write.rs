@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::Summary;
-use super::figures::{LineChart, Map, line_chart, map};
+use super::figures::{LineChart, line_chart, map};
 use super::reference::{Comparison, Kind, Paper};
 use crate::io::atomic::write_atomic;
 
@@ -13,7 +13,7 @@ use super::Runs;
 
 /// Columns `cols` of a CSV file with a header, as rows of f64 (rows with a non-number
 /// skipped).
-fn read_csv(path: &Path, cols: &[&str]) -> Vec<Vec<f64>> {
+pub(super) fn read_csv(path: &Path, cols: &[&str]) -> Vec<Vec<f64>> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return Vec::new();
     };
@@ -64,7 +64,7 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
         .collect();
     if !lines.is_empty() {
         let c = LineChart {
-            title: "Spread factor of the deposited splat (Figs. 3, 5)",
+            title: "Spread factor of the deposited splat (Figs. 3, 5)".into(),
             x_label: "t [us]",
             y_label: "spread factor D/d0 [-]",
             lines,
@@ -102,7 +102,7 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
             _ => Vec::new(),
         };
         let c = LineChart {
-            title: &format!("{name}: spread factor at each level"),
+            title: format!("{name}: spread factor at each level"),
             x_label: "t [us]",
             y_label: "spread factor D/d0 [-]",
             lines,
@@ -131,7 +131,7 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
         .collect();
     if !profiles.is_empty() {
         let c = LineChart {
-            title: "Temperature along the vertical axis through the splat centre",
+            title: "Temperature along the vertical axis through the splat centre".into(),
             x_label: "z [um]",
             y_label: "T [K]",
             lines: profiles,
@@ -143,65 +143,29 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
     }
     // Top views and sections from the snapshots (Figs. 3 to 7).
     for (name, m) in cases {
-        let rows = read_csv(
-            &dir.join(name).join("snapshots.csv"),
-            &["t", "x", "y", "z", "temperature", "kind"],
-        );
-        if rows.is_empty() {
-            continue;
-        }
-        let s = 2.0 * m.get("particle_radius").copied().unwrap_or(1e-6);
-        let mut times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
-        times.dedup();
-        for (k, &t) in times.iter().enumerate() {
-            let at: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] == t).collect();
+        let snaps = super::seed_figures::Snapshots::read(dir, name, m);
+        for (k, t) in snaps.times().into_iter().enumerate() {
             let tag = format!("{:.0}ns", t * 1e9);
-            let top = Map {
-                title: &format!("{name}: top view at {:.2} us (deposited droplet)", t * 1e6),
-                a_label: "x",
-                b_label: "y",
-                points: at
-                    .iter()
-                    .filter(|r| r[5] <= 1.0)
-                    .map(|r| (r[1], r[2], r[4]))
-                    .collect(),
-                marked: Vec::new(),
-                t_range: (300.0, 2500.0),
-            };
-            map(&fig.join(format!("{name}_top_{tag}")), &top)?;
+            let title = format!("{name}: top view at {:.2} us (deposited droplet)", t * 1e6);
+            map(&fig.join(format!("{name}_top_{tag}")), &snaps.top(title, t))?;
             out.push(format!("figures/{name}_top_{tag}.png"));
             if k > 0 {
                 continue; // one section, at the first snapshot time
             }
-            let splat: Vec<&&Vec<f64>> = at.iter().filter(|r| r[5] == 0.0).collect();
             // The build-up's section runs through its voids' row (its only snapshot is the
             // end, where the voids were found); a splat's through its centre.
             let voids = read_csv(&dir.join(name).join("voids.csv"), &["x", "y", "z"]);
-            let yc = if let Some(v) = voids.first() {
-                v[1]
-            } else if splat.is_empty() {
-                0.0
-            } else {
-                splat.iter().map(|r| r[2]).sum::<f64>() / splat.len() as f64
-            };
-
-            let sec = Map {
-                title: &format!(
-                    "{name}: vertical section y = {:.1} um at {:.2} us",
-                    yc * 1e6,
-                    t * 1e6
-                ),
-                a_label: "x",
-                b_label: "z",
-                points: at
-                    .iter()
-                    .filter(|r| r[5] == 3.0 || (r[5] <= 1.0 && (r[2] - yc).abs() < 0.5 * s))
-                    .map(|r| (r[1], r[3], r[4]))
-                    .collect(),
-                marked: voids.iter().map(|v| (v[0], v[2])).collect(),
-                t_range: (300.0, 2500.0),
-            };
-            map(&fig.join(format!("{name}_section_{tag}")), &sec)?;
+            let yc = voids.first().map_or_else(|| snaps.centre_y(t), |v| v[1]);
+            let title = format!(
+                "{name}: vertical section y = {:.1} um at {:.2} us",
+                yc * 1e6,
+                t * 1e6
+            );
+            let marked = voids.iter().map(|v| (v[0], v[2])).collect();
+            map(
+                &fig.join(format!("{name}_section_{tag}")),
+                &snaps.section(title, t, yc, marked),
+            )?;
             out.push(format!("figures/{name}_section_{tag}.png"));
         }
     }
@@ -235,7 +199,7 @@ pub fn figures(dir: &Path, cases: &Runs, verification: &Runs) -> Result<Vec<Stri
     .collect();
     if !conv.is_empty() {
         let c = LineChart {
-            title: "Verification: error against particle radius",
+            title: "Verification: error against particle radius".into(),
             x_label: "r [m]",
             y_label: "relative L2 error [-]",
             lines: conv,
@@ -306,6 +270,23 @@ pub fn markdown(s: &Summary, paper: &Paper) -> String {
         }
     ));
     md.push_str(&tables(s, paper, 4));
+    md.push_str(&seed_section(s));
+    md
+}
+
+/// Each figure beside the seed's: its caption, the seed's statement, splat's numbers and the
+/// picture.
+fn seed_section(s: &Summary) -> String {
+    let mut md = String::from("\n## Beside the seed's figures\n\n");
+    if s.seed_figures.is_empty() {
+        md.push_str("No run in this folder holds the cases of the seed's figures.\n");
+    }
+    for f in &s.seed_figures {
+        md.push_str(&format!(
+            "### {}: {}\n\nSeed: {}\n\nsplat: {}\n\n![{}]({})\n\n",
+            f.figure, f.caption, f.seed, f.splat, f.figure, f.file
+        ));
+    }
     md
 }
 
@@ -430,6 +411,20 @@ fn html(md: &str, dir: &Path, figures: &[String]) -> String {
     for line in md.lines() {
         if let Some(t) = line.strip_prefix("# ") {
             h.push_str(&format!("<h1>{}</h1>\n", html_escape(t)));
+        } else if let Some(t) = line.strip_prefix("### ") {
+            h.push_str(&format!("<h3>{}</h3>\n", html_escape(t)));
+        } else if let Some(img) = line
+            .strip_prefix("![")
+            .and_then(|l| l.split_once("]("))
+            .and_then(|(alt, f)| Some((alt, f.strip_suffix(')')?)))
+        {
+            if let Ok(bytes) = std::fs::read(dir.join(img.1)) {
+                h.push_str(&format!(
+                    "<figure><img src=\"data:image/png;base64,{}\" alt=\"{}\"></figure>\n",
+                    base64(&bytes),
+                    html_escape(img.0)
+                ));
+            }
         } else if let Some(t) = line.strip_prefix("## ") {
             if in_table {
                 h.push_str("</table>\n");

@@ -33,11 +33,11 @@ pub struct RunOptions {
     pub force: bool,
     /// Continue from the newest complete checkpoint in `out/checkpoints`.
     pub resume: bool,
-    /// Wall time between checkpoints [s] (None: no checkpoints).
+    /// Wall time between checkpoints \[s\] (None: no checkpoints).
     pub checkpoint_every: Option<f64>,
 }
 
-/// Default wall time between checkpoints [s] (10 minutes).
+/// Default wall time between checkpoints \[s\] (10 minutes).
 pub const DEFAULT_CHECKPOINT_EVERY: f64 = 600.0;
 
 /// Everything the run loop carries from step to step besides the solver; checkpointed with
@@ -60,7 +60,7 @@ struct RunState {
     substrate_t_max: f64,
     interface_t_max: f64,
     wall_heat: f64,
-    /// Enthalpy brought in by bodies released during the run [J].
+    /// Enthalpy brought in by bodies released during the run \[J\].
     injected: f64,
     /// Largest relative Stefan front error over the output times of the run's second half.
     stefan_worst: f64,
@@ -74,11 +74,11 @@ struct RunState {
     enthalpy_0: f64,
     substrate_h0: f64,
     spread: Option<crate::metrics::SpreadState>,
-    /// Wall time of the run's earlier segments (before a resume) [s].
+    /// Wall time of the run's earlier segments (before a resume) \[s\].
     wall_before: f64,
     /// Steps in a row that ended with a solver at its cap unconverged.
     unconverged_streak: u32,
-    /// Wall time spent writing checkpoints [s].
+    /// Wall time spent writing checkpoints \[s\].
     checkpoint_seconds: f64,
     /// Checkpoints written.
     checkpoints_written: u64,

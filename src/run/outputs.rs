@@ -116,7 +116,7 @@ pub(super) fn write_frame(solver: &Solver, path: &Path, heat: bool) -> Result<()
     write_vtu(path, &p.x, &fields).map_err(|e| RunError::io(path, e))
 }
 
-/// Enthalpy of the fluid and of every substrate particle [J].
+/// Enthalpy of the fluid and of every substrate particle \[J\].
 pub(super) fn total_enthalpy(solver: &Solver) -> f64 {
     solver.particles.total_enthalpy()
         + solver
@@ -175,7 +175,7 @@ pub(super) fn write_boundary(solver: &Solver, path: &Path) -> Result<(), RunErro
     write_vtu(path, b.x(), &fields).map_err(|e| RunError::io(path, e))
 }
 
-/// `profiles.csv`: t [s], z [m], mean temperature [K] and particle count per layer of the
+/// `profiles.csv`: t \[s\], z \[m\], mean temperature \[K\] and particle count per layer of the
 /// vertical profiles through the splat centre.
 pub(super) fn write_profiles(path: &Path, rows: &[[f64; 4]]) -> Result<(), RunError> {
     let mut text = String::from("t,z,temperature,particles\n");
@@ -185,7 +185,7 @@ pub(super) fn write_profiles(path: &Path, rows: &[[f64; 4]]) -> Result<(), RunEr
     write_atomic(path, text.as_bytes()).map_err(|e| RunError::io(path, e))
 }
 
-/// `snapshots.csv`: t [s], x, y, z [m], temperature [K], kind (0 splat, 1 other deposit,
+/// `snapshots.csv`: t \[s\], x, y, z \[m\], temperature \[K\], kind (0 splat, 1 other deposit,
 /// 2 in flight, 3 substrate section) of the particles at the profile times and the end.
 pub(super) fn write_snapshots(path: &Path, rows: &[[f64; 6]]) -> Result<(), RunError> {
     let mut text = String::from("t,x,y,z,temperature,kind\n");

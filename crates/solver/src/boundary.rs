@@ -11,7 +11,7 @@ use crate::neighbour::{CellGrid, GridSpec};
 pub struct WallPoint {
     /// Unit normal of the surface, pointing into the fluid.
     pub normal: Vec3,
-    /// Depth behind the surface [m] (> 0).
+    /// Depth behind the surface \[m\] (> 0).
     pub depth: f64,
 }
 
@@ -92,7 +92,7 @@ impl BoundarySet {
         Self { volume, wall, grid }
     }
 
-    /// Positions [m], in the grid's sorted order (held once, by the grid).
+    /// Positions \[m\], in the grid's sorted order (held once, by the grid).
     pub fn x(&self) -> &[Vec3] {
         self.grid.sorted_positions()
     }

@@ -2,20 +2,20 @@
 
 use crate::Vec3;
 
-/// Axis-aligned domain [m]. Along a periodic axis, positions wrap into `[min, max)` and
+/// Axis-aligned domain \[m\]. Along a periodic axis, positions wrap into `[min, max)` and
 /// distances use the minimum image.
 #[derive(Clone, Copy, Debug)]
 pub struct Domain {
-    /// Lower corner [m].
+    /// Lower corner \[m\].
     pub min: Vec3,
-    /// Upper corner [m].
+    /// Upper corner \[m\].
     pub max: Vec3,
     /// Periodic axes.
     pub periodic: [bool; 3],
 }
 
 impl Domain {
-    /// Edge lengths [m].
+    /// Edge lengths \[m\].
     pub fn size(&self) -> Vec3 {
         self.max - self.min
     }

@@ -3,6 +3,17 @@
 //! It knows nothing of case files, metrics or reports: the runner (package `splat`) builds a
 //! [`state::ParticleSet`] and wall particles, chooses models, and drives
 //! [`pipeline::Solver`]. SI units throughout.
+//!
+//! What lives where:
+//! - [`state`]: the particles as structure of arrays; [`boundary`] and [`substrate`]: wall
+//!   and conducting substrate particles; [`domain`]: the box and its periodic axes.
+//! - [`kernel`], [`neighbour`]: kernels and the cell-grid neighbour search; [`par`]:
+//!   deterministic parallel loops; [`linsolve`]: the block CG; [`buffer`], [`scratch`]:
+//!   buffers without per-step allocation.
+//! - [`stage`]: the narrow interface of a model; [`model`]: the published models, one file
+//!   per paper; [`pipeline`]: the step and its time-step control.
+//! - [`sampling`], [`rough_surface`], [`table`], [`rng`]: lattices, grit-blasted surfaces,
+//!   material tables and the seeded generator.
 
 pub mod boundary;
 pub mod buffer;

@@ -53,17 +53,17 @@ pub const LANDING_STRETCH: f64 = 1e-6;
 pub struct SolverParams {
     /// Kernel function.
     pub kernel: KernelKind,
-    /// Particle radius r [m]; lattice spacing 2r, support radius 4r.
+    /// Particle radius r \[m\]; lattice spacing 2r, support radius 4r.
     pub particle_radius: f64,
     /// CFL factor lambda: dt = lambda * 2r / v_max [-].
     pub cfl_factor: f64,
-    /// Lower bound of the time step [s].
+    /// Lower bound of the time step \[s\].
     pub dt_min: f64,
-    /// Upper bound of the time step [s].
+    /// Upper bound of the time step \[s\].
     pub dt_max: f64,
-    /// First time step [s] (None: from the CFL condition).
+    /// First time step \[s\] (None: from the CFL condition).
     pub dt_initial: Option<f64>,
-    /// Fixed time step [s] overriding the CFL control (benchmarks).
+    /// Fixed time step \[s\] overriding the CFL control (benchmarks).
     pub dt_fixed: Option<f64>,
     /// DFSPH tolerances and iteration bounds.
     pub dfsph: DfsphParams,
@@ -80,7 +80,7 @@ pub struct SolverParams {
 /// Wall particles to build a [`BoundarySet`] from.
 #[derive(Clone, Debug, Default)]
 pub struct WallParticles {
-    /// Positions [m].
+    /// Positions \[m\].
     pub x: Vec<Vec3>,
     /// Wall index of each particle.
     pub wall: Vec<u16>,
@@ -110,7 +110,7 @@ impl WallParticles {
 /// What one step did.
 #[derive(Clone, Debug, Default)]
 pub struct StepInfo {
-    /// Time step taken [s].
+    /// Time step taken \[s\].
     pub dt: f64,
     /// Whether the CFL step fell below dt_min and was clamped.
     pub dt_clamped: bool,
@@ -266,7 +266,7 @@ impl Solver {
         self.stages.push(stage);
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> f64 {
         self.time
     }
@@ -447,7 +447,7 @@ impl Solver {
         self.step_capped(f64::INFINITY)
     }
 
-    /// Advances one time step no longer than `cap` [s] (to land on output times).
+    /// Advances one time step no longer than `cap` \[s\] (to land on output times).
     pub fn step_capped(&mut self, cap: f64) -> Result<StepInfo, SolverError> {
         let mut info = StepInfo::default();
         if self.steps > 0 {

@@ -19,9 +19,9 @@ use crate::sampling::HeightField;
 /// One undercut pocket: an axis-aligned ellipsoid cut out of the solid.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pocket {
-    /// Centre [m].
+    /// Centre \[m\].
     pub centre: Vec3,
-    /// Semi-axes [m] (each > 0).
+    /// Semi-axes \[m\] (each > 0).
     pub semi_axes: Vec3,
 }
 
@@ -32,9 +32,9 @@ pub struct RoughSurface {
     pub field: HeightField,
     /// Undercut pockets.
     pub pockets: Vec<Pocket>,
-    /// Lower (x, y) corner of the extent that is sampled [m].
+    /// Lower (x, y) corner of the extent that is sampled \[m\].
     pub min: [f64; 2],
-    /// Upper (x, y) corner [m].
+    /// Upper (x, y) corner \[m\].
     pub max: [f64; 2],
 }
 
@@ -51,15 +51,15 @@ fn node_normal(seed: u64, i: i64, j: i64) -> f64 {
 /// A seeded Gaussian random surface over [min, max] (x, y).
 #[derive(Clone, Copy, Debug)]
 pub struct GaussianSpec {
-    /// Lower (x, y) corner [m].
+    /// Lower (x, y) corner \[m\].
     pub min: [f64; 2],
-    /// Upper (x, y) corner [m].
+    /// Upper (x, y) corner \[m\].
     pub max: [f64; 2],
-    /// Mean height [m].
+    /// Mean height \[m\].
     pub mean_z: f64,
-    /// Arithmetic mean deviation of the heights from their mean [m] (> 0).
+    /// Arithmetic mean deviation of the heights from their mean \[m\] (> 0).
     pub ra: f64,
-    /// Correlation length l of the autocorrelation exp(-r^2 / l^2) [m] (> 0).
+    /// Correlation length l of the autocorrelation exp(-r^2 / l^2) \[m\] (> 0).
     pub correlation_length: f64,
     /// Seed of the white noise.
     pub seed: u64,
@@ -70,9 +70,9 @@ pub struct GaussianSpec {
 pub struct UndercutSpec {
     /// Pockets per unit area [1/m^2].
     pub per_area: f64,
-    /// Semi-axes (x, y, z) [m].
+    /// Semi-axes (x, y, z) \[m\].
     pub semi_axes: Vec3,
-    /// Depth of each pocket's centre below the local surface [m] (below the z semi-axis,
+    /// Depth of each pocket's centre below the local surface \[m\] (below the z semi-axis,
     /// so the pocket opens to the surface).
     pub depth: f64,
     /// Seed of the positions.
@@ -101,7 +101,7 @@ fn convolve(v: &[f64], nx: usize, ny: usize, taps: &[f64], along_x: bool) -> Vec
     out
 }
 
-/// Ra of a height field [m]: the mean |z - mean| over its nodes, about the mean plane of
+/// Ra of a height field \[m\]: the mean |z - mean| over its nodes, about the mean plane of
 /// the whole field (a profilometer trace much longer than the correlation length has that
 /// plane as its mean line; 224 um profiles about their own means would lose about 7 % of
 /// it to the fluctuation of their means).
@@ -191,7 +191,7 @@ impl RoughSurface {
         self
     }
 
-    /// Approximate signed distance to the surface [m]: negative in the solid.
+    /// Approximate signed distance to the surface \[m\]: negative in the solid.
     pub fn phi(&self, x: &Vec3) -> f64 {
         let f = &self.field;
         let e = 0.5 * f.spacing[0].min(f.spacing[1]);
@@ -229,7 +229,7 @@ impl RoughSurface {
         if n > 0.0 { g / n } else { Vec3::z() }
     }
 
-    /// Lowest and highest node height [m] (over the field, which covers the extent).
+    /// Lowest and highest node height \[m\] (over the field, which covers the extent).
     pub fn height_range(&self) -> (f64, f64) {
         let h = self.field.heights.iter().flatten();
         h.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &z| {
@@ -276,7 +276,7 @@ impl RoughSurface {
         self.column_ra(s, None)
     }
 
-    /// Ra [m] as the particle lattice of spacing s (vertical cell centres at mean_z +
+    /// Ra \[m\] as the particle lattice of spacing s (vertical cell centres at mean_z +
     /// (k + 1/2) s) resolves it: per lattice column, the top of the highest cell below h, i.e.
     /// h rounded down to the cell faces mean_z + k s (pockets left out: a profilometer does
     /// not see under overhangs).

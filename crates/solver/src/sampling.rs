@@ -12,7 +12,7 @@ use crate::Vec3;
 /// Wall particles and the volume of each one's sampling cell [m^3].
 #[derive(Clone, Debug, Default)]
 pub struct WallSample {
-    /// Positions [m].
+    /// Positions \[m\].
     pub x: Vec<Vec3>,
     /// Sampling-cell volumes [m^3].
     pub volume: Vec<f64>,
@@ -42,7 +42,7 @@ pub fn sphere(center: Vec3, d: f64, s: f64) -> Vec<Vec3> {
     ellipsoid(center, Vec3::repeat(0.5 * d), s)
 }
 
-/// Lattice points (spacing s) inside the ellipsoid with semi-axes `semi` [m] around `center`.
+/// Lattice points (spacing s) inside the ellipsoid with semi-axes `semi` \[m\] around `center`.
 pub fn ellipsoid(center: Vec3, semi: Vec3, s: f64) -> Vec<Vec3> {
     let m = (semi.max() / s).ceil() as i64 + 1;
     let mut out = Vec::new();
@@ -134,16 +134,16 @@ pub fn plane(point: Vec3, normal: Vec3, size: [f64; 2], s: f64, layers: usize) -
 /// `origin + (ix, iy) * spacing`.
 #[derive(Clone, Debug)]
 pub struct HeightField {
-    /// (x, y) of node (0, 0) [m].
+    /// (x, y) of node (0, 0) \[m\].
     pub origin: [f64; 2],
-    /// Node spacing [m].
+    /// Node spacing \[m\].
     pub spacing: [f64; 2],
-    /// Heights [m], rows along y.
+    /// Heights \[m\], rows along y.
     pub heights: Vec<Vec<f64>>,
 }
 
 impl HeightField {
-    /// Extent (x_max, y_max) of the grid [m].
+    /// Extent (x_max, y_max) of the grid \[m\].
     pub fn max(&self) -> [f64; 2] {
         let nx = self.heights[0].len() - 1;
         let ny = self.heights.len() - 1;

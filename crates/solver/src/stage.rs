@@ -42,9 +42,9 @@ pub struct StageContext<'a> {
     /// Per-particle vector buffers to borrow for this `apply` and give back
     /// ([`crate::scratch::Vec3Pool`]), shared by the stages.
     pub scratch: &'a mut crate::scratch::Vec3Pool,
-    /// This step's time step [s].
+    /// This step's time step \[s\].
     pub dt: f64,
-    /// Time at the start of this step [s].
+    /// Time at the start of this step \[s\].
     pub time: f64,
 }
 
@@ -55,7 +55,7 @@ pub struct StageReport {
     pub iterations: u32,
     /// Final residual of an inner solver (0 for explicit stages).
     pub residual: f64,
-    /// Heat that flowed into walls held at a temperature during the step [J] (heat stages).
+    /// Heat that flowed into walls held at a temperature during the step \[J\] (heat stages).
     pub wall_heat: f64,
     /// An inner solver stopped at its iteration cap short of its tolerance.
     pub unconverged: bool,
@@ -78,8 +78,8 @@ pub trait Stage: Send {
         0
     }
 
-    /// The largest stable time step of an explicit model [s] for lattice spacing `spacing`
-    /// [m] (None: no limit). The solver takes the smallest of these and the CFL step.
+    /// The largest stable time step of an explicit model \[s\] for lattice spacing `spacing`
+    /// \[m\] (None: no limit). The solver takes the smallest of these and the CFL step.
     fn max_time_step(&self, _spacing: f64) -> Option<f64> {
         None
     }

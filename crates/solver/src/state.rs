@@ -7,7 +7,7 @@
 
 use crate::Vec3;
 
-/// Temperature of a new particle [K] until a heat model sets it.
+/// Temperature of a new particle \[K\] until a heat model sets it.
 pub const DEFAULT_TEMPERATURE: f64 = 300.0;
 
 /// What a dynamic particle takes part in.
@@ -26,11 +26,11 @@ pub enum Phase {
 /// Dynamic particles, one `Vec` per field; all fields have the same length.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
-    /// Position [m].
+    /// Position \[m\].
     pub x: Vec<Vec3>,
     /// Velocity [m/s].
     pub v: Vec<Vec3>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: Vec<f64>,
     /// Rest volume m / rho0 [m^3].
     pub rest_volume: Vec<f64>,
@@ -38,7 +38,7 @@ pub struct ParticleSet {
     pub rest_density: Vec<f64>,
     /// Density [kg/m^3] (SPH estimate, updated every step).
     pub density: Vec<f64>,
-    /// Pressure [Pa] (from the constant-density solve).
+    /// Pressure \[Pa\] (from the constant-density solve).
     pub pressure: Vec<f64>,
     /// Material index into the runner's material table.
     pub material: Vec<u16>,
@@ -52,7 +52,7 @@ pub struct ParticleSet {
     pub kappa_v: Vec<f64>,
     /// Specific enthalpy [J/kg] (the conserved heat variable; 0 when no heat model runs).
     pub enthalpy: Vec<f64>,
-    /// Temperature [K], T(enthalpy) after every heat step (300 K when no heat model runs).
+    /// Temperature \[K\], T(enthalpy) after every heat step (300 K when no heat model runs).
     pub temperature: Vec<f64>,
     /// Whether a crust grips the particle: it touches a colder solid, so walls act on it
     /// as no-slip walls in the viscosity (set by contact freezing after each step).
@@ -189,12 +189,12 @@ impl ParticleSet {
         permute_vec(&mut self.grip, perm, &mut scratch.flag);
     }
 
-    /// Total enthalpy sum m h [J] (deterministic reduction).
+    /// Total enthalpy sum m h \[J\] (deterministic reduction).
     pub fn total_enthalpy(&self) -> f64 {
         crate::par::sum(self.len(), |i| self.mass[i] * self.enthalpy[i])
     }
 
-    /// Kinetic energy sum m v^2 / 2 [J] (deterministic reduction).
+    /// Kinetic energy sum m v^2 / 2 \[J\] (deterministic reduction).
     pub fn kinetic_energy(&self) -> f64 {
         crate::par::sum(self.len(), |i| {
             0.5 * self.mass[i] * self.v[i].norm_squared()

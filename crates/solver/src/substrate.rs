@@ -18,7 +18,7 @@ const EDGE: f64 = 1e-9;
 /// Marks a boundary particle that belongs to no substrate.
 pub const NONE: u16 = u16::MAX;
 
-/// Chunk of the parallel pair pass [particles]: a chunk and the next one hold the partners
+/// Chunk of the parallel pair pass \[particles\]: a chunk and the next one hold the partners
 /// of nearly all of the chunk's pairs. Fixed, so the order of additions does not depend on
 /// the threads.
 pub const PAIR_CHUNK: usize = 1 << 15;
@@ -32,7 +32,7 @@ pub struct SubstrateSpec {
     pub material: u16,
     /// Rest density of the material [kg/m^3].
     pub density: f64,
-    /// Initial temperature [K].
+    /// Initial temperature \[K\].
     pub temperature: f64,
     /// Particles below this z are held at the initial temperature (None: adiabatic bottom).
     pub held_below: Option<f64>,
@@ -49,11 +49,11 @@ pub struct SubstrateHeat {
     pub material: Vec<u16>,
     /// Whether the particle is held at its temperature.
     pub held: Vec<bool>,
-    /// Temperature [K].
+    /// Temperature \[K\].
     pub temperature: Vec<f64>,
     /// Specific enthalpy [J/kg].
     pub enthalpy: Vec<f64>,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: Vec<f64>,
     /// Moment normalisation gamma_k from the substrate partners (1 at the surface).
     pub gamma: Vec<f64>,
@@ -172,7 +172,7 @@ impl SubstrateHeat {
         self.substrate.iter().filter(|&&s| s != NONE).count()
     }
 
-    /// Total enthalpy sum m h of the substrate particles [J].
+    /// Total enthalpy sum m h of the substrate particles \[J\].
     pub fn total_enthalpy(&self) -> f64 {
         (0..self.substrate.len())
             .filter(|&k| self.conducts(k))

@@ -66,7 +66,7 @@ pub enum TableError {
 }
 
 impl Table {
-    /// A table through (x[k], y[k]).
+    /// A table through (x\[k\], y\[k\]).
     pub fn new(x: Vec<f64>, y: Vec<f64>, extend: Extend) -> Result<Self, TableError> {
         if x.is_empty() || x.len() != y.len() {
             return Err(TableError::Shape);

@@ -239,7 +239,7 @@ proptest! {
 /// surface gamma 1; adiabatic, it conserves enthalpy to 1e-10 and equalises; with a held
 /// bottom, the enthalpy it loses equals the heat the held layer took (`wall_heat`).
 /// A solver without fluid whose one wall is a lattice block from 0 to `size` (spacing 2R),
-/// in a box up to `top` [m]; and the block's particle count.
+/// in a box up to `top` \[m\]; and the block's particle count.
 fn substrate_block(size: Vec3, top: f64) -> (Solver, usize) {
     let s = 2.0 * R;
     let x = sampling::block(Vec3::zeros(), size, s);

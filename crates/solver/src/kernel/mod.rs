@@ -19,7 +19,7 @@ pub enum KernelKind {
     WendlandC2,
 }
 
-/// A kernel of a given kind and support radius `h` [m], with its normalisation precomputed.
+/// A kernel of a given kind and support radius `h` \[m\], with its normalisation precomputed.
 #[derive(Clone, Copy, Debug)]
 pub struct Kernel {
     kind: KernelKind,
@@ -32,7 +32,7 @@ pub struct Kernel {
 }
 
 impl Kernel {
-    /// A kernel of `kind` with support radius `h` [m] (`h > 0`).
+    /// A kernel of `kind` with support radius `h` \[m\] (`h > 0`).
     pub fn new(kind: KernelKind, h: f64) -> Self {
         let (norm, grad_norm) = match kind {
             KernelKind::CubicSpline => cubic_spline::norms(h),
@@ -52,12 +52,12 @@ impl Kernel {
         self.kind
     }
 
-    /// Support radius h [m].
+    /// Support radius h \[m\].
     pub fn support_radius(&self) -> f64 {
         self.h
     }
 
-    /// W(r) [m^-3] for a distance r >= 0 [m].
+    /// W(r) [m^-3] for a distance r >= 0 \[m\].
     #[inline(always)]
     pub fn w(&self, r: f64) -> f64 {
         if r >= self.h {
@@ -155,7 +155,7 @@ impl Kernel {
         self.norm
     }
 
-    /// (dW/dr)/r [m^-5] at distance r [m]; finite at r = 0 (its limit, or 0 where the limit
+    /// (dW/dr)/r [m^-5] at distance r \[m\]; finite at r = 0 (its limit, or 0 where the limit
     /// diverges in direction only), zero for r >= h.
     #[inline(always)]
     pub fn grad_factor(&self, r: f64) -> f64 {

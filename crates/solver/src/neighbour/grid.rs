@@ -233,12 +233,12 @@ impl CellGrid {
         self.dense.cell.clear();
     }
 
-    /// Whether row lookups go through the [`DenseIndex`] (else the hash table).
+    /// Whether row lookups go through the dense index, `DenseIndex` (else the hash table).
     pub fn has_dense_index(&self) -> bool {
         !self.dense.cell.is_empty()
     }
 
-    /// Fills the [`DenseIndex`] where it applies (see there), else leaves it empty: for a
+    /// Fills the dense index, `DenseIndex`, where it applies (see there), else leaves it empty: for a
     /// grid rebuilt and queried every step (the dynamic particles'). Call after a build.
     /// The walls' static grid takes a stricter limit ([`CellGrid::build_dense_within`]);
     /// temporary grids do without it.

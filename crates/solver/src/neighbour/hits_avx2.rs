@@ -36,7 +36,7 @@ const fn lanes<const W: usize>() -> [[i32; W]; 16] {
     t
 }
 
-/// Writes the slots and squared distances of the candidates `(x, y, z)[k]` within squared
+/// Writes the slots and squared distances of the candidates `(x, y, z)\[k\]` within squared
 /// distance `h2` of `xi` to the front of `hit` and `hit_r2` (each at least as long as `x`),
 /// in slot order, and returns how many there are: bitwise the scalar loop's result.
 pub(super) fn hits(

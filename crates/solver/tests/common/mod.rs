@@ -41,7 +41,7 @@ pub fn lcg_vec(seed: &mut u64) -> Vec3 {
     Vec3::new(x, y, lcg(seed))
 }
 
-/// A solver over `p` in a fully periodic cube of edge l [m], no walls, no gravity.
+/// A solver over `p` in a fully periodic cube of edge l \[m\], no walls, no gravity.
 pub fn periodic_solver(r: f64, l: f64, p: ParticleSet) -> Solver {
     let domain = Domain {
         min: Vec3::zeros(),

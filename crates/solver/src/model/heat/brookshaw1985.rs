@@ -83,7 +83,7 @@ pub use crate::boundary::WallPoint;
 pub struct HeatMaterial {
     /// Specific enthalpy h(T) [J/kg], strictly increasing.
     pub enthalpy: Table,
-    /// Its inverse T(h) [K].
+    /// Its inverse T(h) \[K\].
     pub temperature: Table,
     /// Thermal conductivity lambda(T) [W/(m K)].
     pub conductivity: Table,
@@ -106,12 +106,12 @@ impl HeatMaterial {
 pub struct Brookshaw1985 {
     /// Per material index.
     pub materials: Vec<HeatMaterial>,
-    /// Per wall index: the temperature it is held at [K], or None (adiabatic).
+    /// Per wall index: the temperature it is held at \[K\], or None (adiabatic).
     pub wall_temperature: Vec<Option<f64>>,
     /// Per boundary particle, its place behind its wall's surface (empty: wall particles
     /// sit at the wall temperature, first order).
     pub wall_geometry: Vec<WallPoint>,
-    /// Heat that has flowed from the particles into the held walls since the start [J].
+    /// Heat that has flowed from the particles into the held walls since the start \[J\].
     pub wall_heat: f64,
     /// Substeps of the last step.
     pub substeps: u32,

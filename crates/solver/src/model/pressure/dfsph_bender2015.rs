@@ -260,7 +260,7 @@ enum Kind {
     Density,
 }
 
-/// The warm start's scale for a step of `dt` after one of `prev_dt` [s]: 1, or
+/// The warm start's scale for a step of `dt` after one of `prev_dt` \[s\]: 1, or
 /// (prev_dt / dt)^2 when the step grows. A stiffness is an error removed within its own step
 /// (kappa = alpha e / dt^2), so reusing it unscaled in a longer step kicks (prev_dt / dt)^2
 /// times too hard: after a 4e-12 s sliver of a step, the next 2.6e-9 s step reused it

@@ -33,9 +33,9 @@ pub const TOUCH: f64 = 1.25;
 /// The freezing range of one material.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FreezingRange {
-    /// Solidus [K]: the front's temperature.
+    /// Solidus \[K\]: the front's temperature.
     pub solidus: f64,
-    /// Liquidus [K].
+    /// Liquidus \[K\].
     pub liquidus: f64,
 }
 
@@ -59,11 +59,11 @@ pub struct ContactFreezing {
     /// Multiplies every front constant (1: Neumann's).
     pub front_factor: f64,
     /// Fluid: the time it first touched a colder solid; rigid: its crust column's wetting
-    /// time [s]. Infinite: none.
+    /// time \[s\]. Infinite: none.
     time: Vec<f64>,
     /// Fluid: the front constant of its first touch; rigid: its column's [m/s^0.5].
     rate: Vec<f64>,
-    /// Rigid: depth of its centre in its crust column [m].
+    /// Rigid: depth of its centre in its crust column \[m\].
     depth: Vec<f64>,
     /// Fluid: 1 when its clock was started by a wall or substrate particle, 0 by frozen
     /// droplet material (a later wall touch restarts it: the substrate's crust, not the
@@ -74,13 +74,13 @@ pub struct ContactFreezing {
 
 /// What the model reads of the walls and substrates.
 pub struct Solids<'a> {
-    /// Per wall index: held temperature [K] (None: adiabatic).
+    /// Per wall index: held temperature \[K\] (None: adiabatic).
     pub wall_temperature: &'a [Option<f64>],
     /// Wall index per boundary particle.
     pub wall: &'a [u16],
     /// Volume per boundary particle [m^3].
     pub volume: &'a [f64],
-    /// Positions of the boundary particles [m].
+    /// Positions of the boundary particles \[m\].
     pub x: &'a [crate::Vec3],
     /// Substrate state (None: none).
     pub substrate: Option<&'a SubstrateHeat>,
@@ -144,7 +144,7 @@ impl ContactFreezing {
         Ok(())
     }
 
-    /// The Neumann front constant K [m/s^0.5] of a melt of material `mat` at `t_melt` [K]
+    /// The Neumann front constant K [m/s^0.5] of a melt of material `mat` at `t_melt` \[K\]
     /// (density `rho`) on `solid`, or 0 where it does not freeze.
     pub fn front_rate(
         &self,
@@ -353,7 +353,7 @@ impl ContactFreezing {
     }
 }
 
-/// Thermal properties of material `m` (density `rho`) over [a, b] [K]: mean conductivity
+/// Thermal properties of material `m` (density `rho`) over [a, b] \[K\]: mean conductivity
 /// and the enthalpy's mean slope.
 fn region(m: &HeatMaterial, rho: f64, a: f64, b: f64) -> Region {
     let (lo, hi) = (a.min(b), a.max(b));

@@ -15,9 +15,9 @@ use crate::state::Phase;
 /// The mushy range and sink strength of one material.
 #[derive(Clone, Copy, Debug)]
 pub struct MushyZone {
-    /// Solidus T_l - dT_l [K].
+    /// Solidus T_l - dT_l \[K\].
     pub solidus: f64,
-    /// Liquidus T_l [K].
+    /// Liquidus T_l \[K\].
     pub liquidus: f64,
     /// nu C [1/s]: kinematic viscosity times the morphological constant.
     pub rate: f64,

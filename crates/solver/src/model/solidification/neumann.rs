@@ -21,7 +21,7 @@
 
 use std::f64::consts::PI;
 
-/// Thermal properties of one region [SI]: conductivity [W/(m K)], density [kg/m^3],
+/// Thermal properties of one region \[SI\]: conductivity [W/(m K)], density [kg/m^3],
 /// specific heat [J/(kg K)].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Region {
@@ -45,9 +45,9 @@ impl Region {
 /// What the melt touches.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Substrate {
-    /// Held at this temperature [K] (infinite effusivity).
+    /// Held at this temperature \[K\] (infinite effusivity).
     Held(f64),
-    /// A half-space of these properties, initially at this temperature [K].
+    /// A half-space of these properties, initially at this temperature \[K\].
     HalfSpace(Region, f64),
 }
 
@@ -60,9 +60,9 @@ pub struct Problem {
     pub melt: Region,
     /// Latent heat released at the front [J/kg] (>= 0).
     pub latent_heat: f64,
-    /// Front temperature [K].
+    /// Front temperature \[K\].
     pub front_temperature: f64,
-    /// Melt temperature far from the front [K] (>= the front temperature).
+    /// Melt temperature far from the front \[K\] (>= the front temperature).
     pub melt_temperature: f64,
     /// What it freezes on.
     pub substrate: Substrate,
@@ -73,7 +73,7 @@ pub struct Problem {
 pub struct Solution {
     /// Dimensionless front constant lambda: s = 2 lambda sqrt(alpha_c t).
     pub lambda: f64,
-    /// Contact temperature [K].
+    /// Contact temperature \[K\].
     pub contact_temperature: f64,
     /// Front constant K = 2 lambda sqrt(alpha_c) [m / s^0.5]: s = K sqrt(t).
     pub rate: f64,

@@ -99,7 +99,7 @@ pub fn flat_surface_delta(kernel: &crate::kernel::Kernel) -> f64 {
 }
 
 impl Brackbill1992 {
-    /// CSF with sigma[material] [N/m] for materials of rest density density[material],
+    /// CSF with sigma\[material\] [N/m] for materials of rest density density\[material\],
     /// for the solver's `kernel`.
     pub fn new(sigma: Vec<f64>, density: Vec<f64>, kernel: &crate::kernel::Kernel) -> Self {
         Self {
