@@ -185,7 +185,7 @@ pub fn scene(opts: &BenchOptions) -> Result<Solver, splat_solver::SolverError> {
     Ok(solver)
 }
 
-/// Runs the benchmark; returns flat results (see the README for each key).
+/// Runs the benchmark; returns flat results (see docs/benchmarks.md for each key).
 pub fn run(opts: &BenchOptions) -> Result<BTreeMap<String, f64>, splat_solver::SolverError> {
     let t0 = Instant::now();
     let mut solver = scene(opts)?;

@@ -1,6 +1,6 @@
 //! Metrics of impact cases computed from the particle state: the deposited splat
 //! and its footprint, splash, thermal profiles, undercut filling and the build-up's
-//! coating. Definitions are in the README ("Metrics").
+//! coating. Definitions are in docs/outputs.md ("Metrics").
 
 pub mod coating;
 pub mod contact;

@@ -309,9 +309,11 @@ pub fn seed_figures(dir: &Path, cases: &Runs) -> Result<Vec<SeedFigure>, String>
             caption: "Cross section of the splat on: (a) rough surface and (b) rough discretized substrate".into(),
             seed: "On the held wall the droplet is cooled to 300 K upon contact; with heat transfer into the substrate the interface stays above 1000 K; the splats fill the surface the grit-blasting created.".into(),
             splat: format!(
-                "undercut filling {} (wall) and {} (substrate); largest interface temperature {} K on the substrate.",
+                "undercut filling {} on the wall; contact area ratio {} (wall) and {} \
+                 (substrate); largest interface temperature {} K on the substrate.",
                 val(cases.get("grit_wall"), "undercut_fill", 1.0),
-                val(cases.get("grit_substrate"), "undercut_fill", 1.0),
+                val(cases.get("grit_wall"), "contact_area_ratio", 1.0),
+                val(cases.get("grit_substrate"), "contact_area_ratio", 1.0),
                 val(cases.get("grit_substrate"), "max_interface_temperature", 1.0)
             ),
         });

@@ -498,7 +498,7 @@ pub fn documents(dir: &Path, s: &Summary, paper: &Paper) -> Result<(), String> {
 
 /// The README's headline table: every statement of the seed with splat's value in each of
 /// the given reports (`summary.json` values, by level name), the verdict of the last report
-/// that has the row, and its basis. `tests/docs.rs` checks that the README quotes it as the
+/// that has a value for the row, and its basis. `tests/docs.rs` checks that the README quotes it as the
 /// committed reports give it.
 pub fn headline(reports: &[(&str, &serde_json::Value)]) -> String {
     use serde_json::Value;
@@ -535,7 +535,13 @@ pub fn headline(reports: &[(&str, &serde_json::Value)]) -> String {
             .iter()
             .map(|(_, r)| rows(r).into_iter().find(|c| &key(c) == k))
             .collect();
-        let Some(any) = found.iter().flatten().next_back() else {
+        // The verdict of the last report with a value for the row (else of the last one).
+        let Some(any) = found
+            .iter()
+            .flatten()
+            .rfind(|c| c["value"].is_number())
+            .or_else(|| found.iter().flatten().next_back())
+        else {
             continue;
         };
         let seed = if k.2.is_empty() {

@@ -106,7 +106,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let wall = Instant::now();
     let mut solver = crate::scene::build(case, opts.level)?;
     // Blow-up diagnosis: SPLAT_TRACE_ID=<particle id> prints that particle's state after
-    // every solve and stage (README, Long runs, "Blow-up diagnosis").
+    // every solve and stage (docs/outputs.md, "Blow-up diagnosis").
     solver.trace = std::env::var("SPLAT_TRACE_ID")
         .ok()
         .and_then(|s| s.trim().parse().ok());
