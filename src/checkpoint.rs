@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"SPLATCKP";
 /// Bumped whenever the payload's layout changes.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 /// Checkpoints kept (the newest and the one before it).
 const KEEP: usize = 2;
 

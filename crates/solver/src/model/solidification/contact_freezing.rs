@@ -69,6 +69,10 @@ pub struct ContactFreezing {
     /// droplet material (a later wall touch restarts it: the substrate's crust, not the
     /// warm frozen rim's, grows under it).
     by_wall: Vec<f64>,
+    /// The batch of particles the solver added together (a droplet), numbered in order: a
+    /// column continues only into particles of its own droplet, so a droplet landing on an
+    /// earlier splat freezes from that splat's surface, not as part of its old column.
+    batch: Vec<f64>,
     found: Vec<Found>,
 }
 
@@ -103,15 +107,22 @@ impl ContactFreezing {
             + bytes(&self.rate)
             + bytes(&self.depth)
             + bytes(&self.by_wall)
+            + bytes(&self.batch)
             + bytes(&self.found)
     }
 
-    /// Visits the state for checkpoints: its length, then time, rate, depth and by_wall by
-    /// id.
+    /// Visits the state for checkpoints: its length, then time, rate, depth, by_wall and
+    /// batch by id.
     pub fn visit(&self, visit: &mut dyn FnMut(crate::stage::StateValue)) {
         use crate::stage::StateValue;
         visit(StateValue::Integer(self.time.len() as u32));
-        for v in [&self.time, &self.rate, &self.depth, &self.by_wall] {
+        for v in [
+            &self.time,
+            &self.rate,
+            &self.depth,
+            &self.by_wall,
+            &self.batch,
+        ] {
             for &x in v {
                 visit(StateValue::Real(x));
             }
@@ -128,7 +139,7 @@ impl ContactFreezing {
     ) -> Result<(), String> {
         let n = *u.get(*ku).ok_or("contact freezing: state ends early")? as usize;
         *ku += 1;
-        if f.len() < *kf + 4 * n {
+        if f.len() < *kf + 5 * n {
             return Err("contact freezing: state ends early".into());
         }
         for v in [
@@ -136,6 +147,7 @@ impl ContactFreezing {
             &mut self.rate,
             &mut self.depth,
             &mut self.by_wall,
+            &mut self.batch,
         ] {
             v.clear();
             v.extend_from_slice(&f[*kf..*kf + n]);
@@ -207,6 +219,9 @@ impl ContactFreezing {
         crate::buffer::resize_exact(&mut self.rate, ids, 0.0);
         crate::buffer::resize_exact(&mut self.depth, ids, 0.0);
         crate::buffer::resize_exact(&mut self.by_wall, ids, 0.0);
+        // Ids the solver added since the last step form the next batch.
+        let batches = self.batch.last().map_or(0.0, |b| b + 1.0);
+        crate::buffer::resize_exact(&mut self.batch, ids, batches);
         crate::buffer::resize_exact(&mut self.found, n, Found::default());
         let (radius, touch) = (0.5 * spacing, TOUCH * spacing);
         let mut found = std::mem::take(&mut self.found);
@@ -268,7 +283,8 @@ impl ContactFreezing {
                 }
                 let jd = pr.id[j] as usize;
                 let (tw, k) = (this.time[jd], this.rate[jd]);
-                if tw.is_finite() && k > 0.0 {
+                let own = this.batch[jd] == this.batch[pr.id[i] as usize];
+                if own && tw.is_finite() && k > 0.0 {
                     let d = this.depth[jd] + r;
                     let tf = tw + (d / k).powi(2);
                     if tf < best {
