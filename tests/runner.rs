@@ -854,7 +854,7 @@ fn stream_releases_droplets_during_the_run() {
     let (head, rest) = text.split_once("[[fluid]]").unwrap();
     let walls = &rest[rest.find("[[walls]]").unwrap()..];
     let stream = "[[streams]]\nmaterial = \"alumina\"\ncount = 2\ninterval = 1e-6\nseed = 7\n\
-                  diameter = 4.5e-5\ncenter_z = 2.5e-5\nregion_min = [-2e-5, -2e-5]\n\
+                  diameter = 4.5e-5\ncenter_z = 3.6e-5\nregion_min = [-2e-5, -2e-5]\n\
                   region_max = [2e-5, 2e-5]\nvelocity = [0.0, 0.0, -200.0]\ntemperature = 2500.0\n\n";
     let case_text = format!("{head}{stream}{walls}")
         .replace("end_time = 4e-6", "end_time = 2e-6")
