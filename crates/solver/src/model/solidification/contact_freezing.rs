@@ -271,6 +271,7 @@ impl ContactFreezing {
             // Rigid partners: colder frozen material, and crust columns to continue.
             let mut best = f64::INFINITY;
             let mut record = None;
+            let batch = this.batch[pr.id[i] as usize];
             let (js, _) = nb.fluid.of(i);
             for &j in js {
                 let j = j as usize;
@@ -283,7 +284,7 @@ impl ContactFreezing {
                 }
                 let jd = pr.id[j] as usize;
                 let (tw, k) = (this.time[jd], this.rate[jd]);
-                let own = this.batch[jd] == this.batch[pr.id[i] as usize];
+                let own = this.batch[jd] == batch;
                 if own && tw.is_finite() && k > 0.0 {
                     let d = this.depth[jd] + r;
                     let tf = tw + (d / k).powi(2);
