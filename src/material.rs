@@ -123,8 +123,9 @@ impl MaterialFile {
 }
 
 /// Loads the material files of `case` (paths relative to the case file) and fills the
-/// scalars the case left unset; unset viscosity and surface tension default to 0. Errors
-/// are (field, message) with the field in the case file.
+/// scalars the case left unset (a density is required from one of them); unset viscosity
+/// and surface tension default to 0. Errors are (field, message) with the field in the
+/// case file.
 pub fn resolve(case: &mut Case) -> Result<(), (String, String)> {
     for i in 0..case.materials.len() {
         let field = format!("materials[{i}].file");
@@ -136,6 +137,15 @@ pub fn resolve(case: &mut Case) -> Result<(), (String, String)> {
                     format!("cannot read material file {}: {e}", path.display()),
                 )
             })?;
+            if let Some((k, v)) = crate::case::finite::first_non_finite(&text) {
+                return Err((
+                    field,
+                    format!(
+                        "{}: field `{k}`: expected a finite number, got {v}",
+                        path.display()
+                    ),
+                ));
+            }
             let file: MaterialFile = toml::from_str(&text).map_err(|e| {
                 (
                     field.clone(),
@@ -157,23 +167,24 @@ pub fn resolve(case: &mut Case) -> Result<(), (String, String)> {
                     format!("expected less than the liquidus {} K of {f}", file.liquidus),
                 ));
             }
-            for (v, from) in [
-                (&mut m.density, file.density),
-                (&mut m.viscosity, file.viscosity),
-                (&mut m.surface_tension, file.surface_tension),
-            ] {
-                if v.is_nan() {
-                    *v = from;
-                }
-            }
             m.loaded = Some(file);
         }
         let m = &mut case.materials[i];
-        for v in [&mut m.viscosity, &mut m.surface_tension] {
-            if v.is_nan() {
-                *v = 0.0;
-            }
-        }
+        let file = m.loaded.as_ref();
+        let Some(density) = m.given_density.or(file.map(|f| f.density)) else {
+            return Err((
+                format!("materials[{i}].density"),
+                "required (in kg/m^3), or from a material file (`file`)".into(),
+            ));
+        };
+        m.density = density;
+        m.viscosity = m
+            .given_viscosity
+            .or(file.map(|f| f.viscosity))
+            .unwrap_or(0.0);
+        m.surface_tension = (m.given_surface_tension)
+            .or(file.map(|f| f.surface_tension))
+            .unwrap_or(0.0);
     }
     Ok(())
 }

@@ -206,6 +206,17 @@ fn build(
             ));
         }
     }
+    let pockets = surface.pocket_count(r.undercuts_per_area);
+    if pockets > MAX_POCKETS as f64 {
+        return Err((
+            "undercuts_per_area".into(),
+            format!(
+                "{pockets:e} pockets over the surface, more than {MAX_POCKETS}: expected a \
+                 number per m^2 of at most {:e}",
+                r.undercuts_per_area * MAX_POCKETS as f64 / pockets
+            ),
+        ));
+    }
     Ok(surface.with_undercuts(&UndercutSpec {
         per_area: r.undercuts_per_area,
         semi_axes: Vec3::from(r.undercut_semi_axes),
@@ -213,6 +224,10 @@ fn build(
         seed: r.seed,
     }))
 }
+
+/// Most undercut pockets on one rough surface (the seed's grit-blasted surfaces have about
+/// ten under the droplet).
+pub const MAX_POCKETS: usize = 100_000;
 
 /// Builds every rough surface of `case` (after validation); errors as (field, message).
 pub fn resolve(case: &mut Case) -> Result<(), (String, String)> {

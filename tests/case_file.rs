@@ -1020,6 +1020,25 @@ fn rough_surfaces_parse_and_reject_bad_keys() {
         ),
         ("ra = 0.01\ncorrelation_length = 0.05\nbumps = 1", "bumps"),
     ];
+    // Pocket counts beyond the bound are refused before any pocket is made (1e300 per m^2
+    // aborted on a failed allocation; 1e30 ran for minutes).
+    for n in ["2e5", "1e30", "1e300"] {
+        let rough = ok.replace(
+            "undercuts_per_area = 10.0",
+            &format!("undercuts_per_area = {n}"),
+        );
+        let m = assert_fails(&wall(&rough), "walls[0].roughness.undercuts_per_area");
+        assert!(m.contains("more than 100000"), "{m}");
+    }
+    // So is a generated field finer than its node bound (1e-12 m over a 1 m side).
+    for l in ["1e-5", "1e-12"] {
+        let rough = ok.replace(
+            "correlation_length = 0.02",
+            &format!("correlation_length = {l}"),
+        );
+        let m = assert_fails(&wall(&rough), "walls[0].roughness.correlation_length");
+        assert!(m.contains("height nodes"), "{m}");
+    }
     for (rough, field) in bad {
         assert_fails(&wall(rough), field);
     }

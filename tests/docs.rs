@@ -54,6 +54,9 @@ fn documents_and_sources_say_how_things_are() {
     files(Path::new("crates"), "rs", &mut paths);
     files(Path::new("tests"), "rs", &mut paths);
     files(Path::new("benches"), "rs", &mut paths);
+    files(Path::new("cases"), "toml", &mut paths);
+    files(Path::new("reference"), "toml", &mut paths);
+    paths.push(Path::new("CHANGELOG.md").to_path_buf());
     // This file names the words it looks for.
     paths.retain(|p| !p.ends_with("tests/docs.rs"));
     let word = |text: &str, w: &str| {

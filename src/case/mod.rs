@@ -4,6 +4,7 @@
 //! report the first failing field as a [`CaseError`] whose `Display` starts
 //! with the file path. See `docs/case-file.md` for the key reference.
 
+pub(crate) mod finite;
 mod locate;
 mod schema;
 mod tagged;
@@ -88,6 +89,13 @@ pub fn load_case(path: &Path) -> Result<Case, CaseError> {
 /// Parses and validates case text; `file` names it in errors and is the base
 /// for relative paths ([`Case::resolve_path`]). Never panics.
 pub fn parse_case(text: &str, file: &Path) -> Result<Case, CaseError> {
+    if let Some((field, value)) = finite::first_non_finite(text) {
+        return Err(CaseError::Invalid {
+            file: file.to_path_buf(),
+            field,
+            message: finite::message(value),
+        });
+    }
     let mut case: Case = toml::from_str(text).map_err(|e| CaseError::Parse {
         file: file.to_path_buf(),
         field: locate::error_field(text, &e),

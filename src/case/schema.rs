@@ -342,16 +342,26 @@ pub struct Domain {
 pub struct Material {
     /// Material name, referenced by fluid bodies. Required; non-empty, unique.
     pub name: String,
-    /// Rest density in kg/m^3. Required unless `file` gives it; finite, > 0.
-    #[serde(default = "unset")]
+    /// Rest density in kg/m^3 as given. Required unless `file` gives it; finite, > 0.
+    #[serde(default, rename = "density", skip_serializing)]
+    pub given_density: Option<f64>,
+    /// Dynamic viscosity in Pa s (Weiler et al. 2018 implicit solve) as given. Default:
+    /// `file`'s, else 0 (inviscid); finite, >= 0.
+    #[serde(default, rename = "viscosity", skip_serializing)]
+    pub given_viscosity: Option<f64>,
+    /// Surface tension coefficient in N/m (CSF, Brackbill et al. 1992) as given. Default:
+    /// `file`'s, else 0 (none); finite, >= 0.
+    #[serde(default, rename = "surface_tension", skip_serializing)]
+    pub given_surface_tension: Option<f64>,
+    /// Rest density in kg/m^3 in use: the given one, else the material file's (set by the
+    /// loader; serialised under `density`, so a resolved case reads back as itself).
+    #[serde(skip_deserializing, rename = "density")]
     pub density: f64,
-    /// Dynamic viscosity in Pa s (Weiler et al. 2018 implicit solve). Default: `file`'s, else
-    /// 0 (inviscid); finite, >= 0.
-    #[serde(default = "unset")]
+    /// Dynamic viscosity in Pa s in use (set by the loader).
+    #[serde(skip_deserializing, rename = "viscosity")]
     pub viscosity: f64,
-    /// Surface tension coefficient in N/m (CSF, Brackbill et al. 1992). Default: `file`'s,
-    /// else 0 (none); finite, >= 0.
-    #[serde(default = "unset")]
+    /// Surface tension in N/m in use (set by the loader).
+    #[serde(skip_deserializing, rename = "surface_tension")]
     pub surface_tension: f64,
     /// Pairwise cohesion coefficient gamma in m^4 kg^-1 s^-2 (Akinci et al. 2013; splat's
     /// stand-in for the seed's IPF). Default 0; finite, >= 0.
@@ -385,11 +395,6 @@ pub struct Material {
     /// The loaded material file (set by the loader).
     #[serde(skip)]
     pub loaded: Option<crate::material::MaterialFile>,
-}
-
-/// Marks a scalar the case did not give (resolved from a material file or a default).
-fn unset() -> f64 {
-    f64::NAN
 }
 
 impl Material {

@@ -243,12 +243,6 @@ fn materials(case: &Case) -> V {
                 format!("duplicate material name {:?}", m.name),
             )?;
         }
-        if m.density.is_nan() {
-            bad(
-                format!("materials[{i}].density"),
-                "required (in kg/m^3), or from a material file (`file`)",
-            )?;
-        }
         positive(&format!("materials[{i}].density"), m.density)?;
         for (key, v) in [
             ("viscosity", m.viscosity),
@@ -458,7 +452,7 @@ fn wall(p: &str, wall: &mut Wall) -> V {
         } => {
             finite_all(&format!("{p}.point"), point)?;
             positive_all(&format!("{p}.size"), size)?;
-            roughness(&format!("{p}.roughness"), r, size[0].min(size[1]))
+            roughness(&format!("{p}.roughness"), r, [size[0], size[1]])
         }
         Wall::HeightField {
             origin,
@@ -488,7 +482,8 @@ fn wall(p: &str, wall: &mut Wall) -> V {
 }
 
 /// A rough surface over a square of side at least `side` \[m\].
-fn roughness(p: &str, r: &Roughness, side: f64) -> V {
+fn roughness(p: &str, r: &Roughness, sides: [f64; 2]) -> V {
+    let side = sides[0].min(sides[1]);
     match &r.height_map {
         Some(_) => {
             for (k, set) in [
@@ -517,6 +512,18 @@ fn roughness(p: &str, r: &Roughness, side: f64) -> V {
             };
             positive(&format!("{p}.ra"), ra)?;
             positive(&format!("{p}.correlation_length"), l)?;
+            // The generator's nodes lie a quarter of a correlation length apart.
+            let nodes = sides.iter().map(|s| s / (0.25 * l) + 2.0).product::<f64>();
+            if nodes > MAX_GENERATED_NODES {
+                bad(
+                    format!("{p}.correlation_length"),
+                    format!(
+                        "{nodes:e} height nodes over the surface, more than \
+                         {MAX_GENERATED_NODES:e}: expected at least {:e} m",
+                        l * (nodes / MAX_GENERATED_NODES).sqrt()
+                    ),
+                )?;
+            }
             if l > 0.25 * side {
                 bad(
                     format!("{p}.correlation_length"),
@@ -548,6 +555,9 @@ fn roughness(p: &str, r: &Roughness, side: f64) -> V {
     }
     Ok(())
 }
+
+/// Most nodes of a generated height field (about 0.5 GB of working arrays).
+const MAX_GENERATED_NODES: f64 = 2e7;
 
 /// The streams, checked before they are expanded into droplets (a count beyond the bound
 /// is refused before anything is allocated for it).
@@ -602,8 +612,8 @@ fn substrates(case: &Case) -> V {
             positive(&format!("{p}.contact_conductance"), hc)?;
         }
         if let Some(r) = &sub.roughness {
-            let side = (sub.max[0] - sub.min[0]).min(sub.max[1] - sub.min[1]);
-            roughness(&format!("{p}.roughness"), r, side)?;
+            let sides = [sub.max[0] - sub.min[0], sub.max[1] - sub.min[1]];
+            roughness(&format!("{p}.roughness"), r, sides)?;
         }
         let side = (0..3)
             .map(|a| sub.max[a] - sub.min[a])

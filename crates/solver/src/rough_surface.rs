@@ -171,12 +171,19 @@ impl RoughSurface {
         }
     }
 
-    /// Adds round(per_area * area) pockets at seeded positions, each centred `depth` below
-    /// the surface there, kept a semi-axis inside the field's extent.
-    pub fn with_undercuts(mut self, spec: &UndercutSpec) -> Self {
+    /// How many pockets [`RoughSurface::with_undercuts`] adds for `per_area` [1/m^2]:
+    /// per_area times the field's area, rounded (as a float, so that a caller can bound it
+    /// before anything is allocated).
+    pub fn pocket_count(&self, per_area: f64) -> f64 {
         let (lo, hi) = (self.min, self.max);
-        let area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
-        let count = (spec.per_area * area).round() as usize;
+        (per_area * (hi[0] - lo[0]) * (hi[1] - lo[1])).round()
+    }
+
+    /// Adds [`RoughSurface::pocket_count`] pockets at seeded positions, each centred `depth`
+    /// below the surface there, kept a semi-axis inside the field's extent.
+    pub fn with_undercuts(mut self, spec: &UndercutSpec) -> Self {
+        let count = self.pocket_count(spec.per_area) as usize;
+        let (lo, hi) = (self.min, self.max);
         let mut rng = SplitMix64(spec.seed ^ 0x5eed_0fc0_ffee);
         let a = spec.semi_axes;
         for _ in 0..count {

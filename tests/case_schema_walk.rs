@@ -1,0 +1,191 @@
+//! Every numeric key of the case schema refuses non-finite values, naming the key. The keys
+//! come from the schema itself: each case file in `cases/` is loaded and serialised back,
+//! so every field of every table it uses appears, defaults included, and a new key cannot
+//! be missed.
+
+use std::path::{Path, PathBuf};
+
+fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            case_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "toml") {
+            out.push(p);
+        }
+    }
+}
+
+/// Paths (as lists of keys and indices) of the numeric leaves of `v`.
+fn numeric_leaves(v: &serde_json::Value, at: &mut Vec<Key>, out: &mut Vec<Vec<Key>>) {
+    match v {
+        serde_json::Value::Number(_) => out.push(at.clone()),
+        serde_json::Value::Object(m) => {
+            for (k, v) in m {
+                at.push(Key::Name(k.clone()));
+                numeric_leaves(v, at, out);
+                at.pop();
+            }
+        }
+        serde_json::Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                at.push(Key::Index(i));
+                numeric_leaves(v, at, out);
+                at.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Key {
+    Name(String),
+    Index(usize),
+}
+
+fn dotted(path: &[Key]) -> String {
+    let mut s = String::new();
+    for k in path {
+        match k {
+            Key::Name(n) if s.is_empty() => s.push_str(n),
+            Key::Name(n) => s.push_str(&format!(".{n}")),
+            Key::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+/// Sets `path` of the TOML table to `x` where the input has the table the path leads
+/// through (creating the last key if it is absent: a key left at its default). False
+/// where the path leaves the input (a body the loader expanded from a stream, a loader
+/// field).
+fn set(t: &mut toml::Value, path: &[Key], x: f64) -> bool {
+    let Some((first, rest)) = path.split_first() else {
+        *t = toml::Value::Float(x);
+        return true;
+    };
+    match (first, t) {
+        (Key::Name(n), toml::Value::Table(tab)) => {
+            if rest.is_empty() {
+                tab.insert(n.clone(), toml::Value::Float(x));
+                return true;
+            }
+            tab.get_mut(n).is_some_and(|v| set(v, rest, x))
+        }
+        (Key::Index(i), toml::Value::Array(a)) => a.get_mut(*i).is_some_and(|v| set(v, rest, x)),
+        _ => false,
+    }
+}
+
+#[test]
+fn every_numeric_key_refuses_nan_and_infinities_by_name() {
+    let mut files = Vec::new();
+    case_files(Path::new("cases"), &mut files);
+    files.sort();
+    let mut checked = std::collections::BTreeSet::new();
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        let case = splat::case::parse_case(&text, file).unwrap();
+        let json = serde_json::to_value(&case).unwrap();
+        let mut leaves = Vec::new();
+        numeric_leaves(&json, &mut Vec::new(), &mut leaves);
+        let input: toml::Value = toml::from_str(&text).unwrap();
+        for path in leaves {
+            let name = dotted(&path);
+            for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut t = input.clone();
+                if !set(&mut t, &path, x) {
+                    continue;
+                }
+                let bad = toml::to_string(&t).unwrap();
+                match splat::case::parse_case(&bad, file) {
+                    Ok(_) => panic!("{}: {name} = {x} was accepted", file.display()),
+                    Err(e) => {
+                        let msg = e.to_string();
+                        assert!(
+                            msg.contains(&name) && msg.contains("finite"),
+                            "{}: {name} = {x}: {msg}",
+                            file.display()
+                        );
+                    }
+                }
+                checked.insert(name.split('[').next().unwrap().to_string() + &tail(&name));
+            }
+        }
+    }
+    // The walk reached the schema's numeric keys (sanity: far more than a handful).
+    assert!(
+        checked.len() > 60,
+        "only {} keys walked: {checked:?}",
+        checked.len()
+    );
+}
+
+/// `name` without its indices (materials[0].density -> .density part kept).
+fn tail(name: &str) -> String {
+    let mut out = String::new();
+    let mut depth = 0;
+    for c in name.chars().skip_while(|&c| c != '[') {
+        match c {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            _ if depth == 0 => out.push(c),
+            _ => {}
+        }
+    }
+    out
+}
+
+#[test]
+fn every_number_of_a_material_file_refuses_nan_and_infinities_by_name() {
+    let dir = std::env::temp_dir().join(format!("splat-material-walk-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = std::fs::read_to_string("cases/verification/crust_growth.toml").unwrap();
+    let mut walked = 0;
+    for name in [
+        "al2o3.toml",
+        "al2o3_constant.toml",
+        "verification_melt.toml",
+    ] {
+        let text = std::fs::read_to_string(Path::new("reference/materials").join(name)).unwrap();
+        let input: toml::Value = toml::from_str(&text).unwrap();
+        let mut leaves = Vec::new();
+        numeric_leaves(
+            &serde_json::to_value(&input).unwrap(),
+            &mut Vec::new(),
+            &mut leaves,
+        );
+        // Every scalar and the first two entries of every table.
+        for path in leaves {
+            let key = dotted(&path);
+            if let Some(Key::Index(i)) = path.last()
+                && *i > 0
+                && !key.ends_with("[1]")
+            {
+                continue;
+            }
+            let mut t = input.clone();
+            assert!(set(&mut t, &path, f64::NAN));
+            let material = dir.join(name);
+            std::fs::write(&material, toml::to_string(&t).unwrap()).unwrap();
+            let file = dir.join("case.toml");
+            let text = case.replace(
+                "../../reference/materials/verification_melt.toml",
+                &material.display().to_string(),
+            );
+            std::fs::write(&file, &text).unwrap();
+            let msg = match splat::case::load_case(&file) {
+                Ok(_) => panic!("{name}: {key} = NaN was accepted"),
+                Err(e) => e.to_string(),
+            };
+            assert!(
+                msg.contains(&format!("`{key}`")) && msg.contains("finite"),
+                "{name}: {key}: {msg}"
+            );
+            walked += 1;
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(walked > 10, "only {walked} material keys walked");
+}
