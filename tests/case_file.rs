@@ -1030,6 +1030,11 @@ fn rough_surfaces_parse_and_reject_bad_keys() {
         let m = assert_fails(&wall(&rough), "walls[0].roughness.undercuts_per_area");
         assert!(m.contains("more than 100000"), "{m}");
     }
+    // A rough wall centred outside the domain (2.2e12 m away its nodes lost all precision
+    // and the sampler indexed past a one-node field).
+    let far = wall(ok).replace("point = [0.5, 0.5, 0.0]", "point = [0.5, -2.2e12, 0.0]");
+    let m = assert_fails(&far, "walls[0].point");
+    assert!(m.contains("outside the domain"), "{m}");
     // So is a generated field finer than its node bound (1e-12 m over a 1 m side).
     for l in ["1e-5", "1e-12"] {
         let rough = ok.replace(

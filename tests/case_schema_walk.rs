@@ -3,6 +3,7 @@
 //! so every field of every table it uses appears, defaults included, and a new key cannot
 //! be missed.
 
+use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
 fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -61,19 +62,25 @@ fn dotted(path: &[Key]) -> String {
 /// where the path leaves the input (a body the loader expanded from a stream, a loader
 /// field).
 fn set(t: &mut toml::Value, path: &[Key], x: f64) -> bool {
+    set_value(t, path, toml::Value::Float(x))
+}
+
+fn set_value(t: &mut toml::Value, path: &[Key], x: toml::Value) -> bool {
     let Some((first, rest)) = path.split_first() else {
-        *t = toml::Value::Float(x);
+        *t = x;
         return true;
     };
     match (first, t) {
         (Key::Name(n), toml::Value::Table(tab)) => {
             if rest.is_empty() {
-                tab.insert(n.clone(), toml::Value::Float(x));
+                tab.insert(n.clone(), x);
                 return true;
             }
-            tab.get_mut(n).is_some_and(|v| set(v, rest, x))
+            tab.get_mut(n).is_some_and(|v| set_value(v, rest, x))
         }
-        (Key::Index(i), toml::Value::Array(a)) => a.get_mut(*i).is_some_and(|v| set(v, rest, x)),
+        (Key::Index(i), toml::Value::Array(a)) => {
+            a.get_mut(*i).is_some_and(|v| set_value(v, rest, x))
+        }
         _ => false,
     }
 }
@@ -188,4 +195,78 @@ fn every_number_of_a_material_file_refuses_nan_and_infinities_by_name() {
     }
     std::fs::remove_dir_all(&dir).ok();
     assert!(walked > 10, "only {walked} material keys walked");
+}
+
+/// Every key path of `v`, tables and arrays included (so a whole table can be replaced).
+fn all_paths(v: &toml::Value, at: &mut Vec<Key>, out: &mut Vec<Vec<Key>>) {
+    if !at.is_empty() {
+        out.push(at.clone());
+    }
+    match v {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                at.push(Key::Name(k.clone()));
+                all_paths(v, at, out);
+                at.pop();
+            }
+        }
+        toml::Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                at.push(Key::Index(i));
+                all_paths(v, at, out);
+                at.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Cases with streams, rough walls, rough substrates and material files.
+const FUZZED: [&str; 4] = [
+    "cases/paper/buildup_20.toml",
+    "cases/paper/grit_wall.toml",
+    "cases/paper/grit_substrate.toml",
+    "cases/verification/crust_growth.toml",
+];
+
+fn scalar() -> impl Strategy<Value = toml::Value> {
+    prop_oneof![
+        any::<i64>().prop_map(toml::Value::Integer),
+        (0u32..20).prop_map(|k| toml::Value::Integer(10i64.pow(k.min(18)))),
+        any::<f64>().prop_map(toml::Value::Float),
+        (-320i32..320).prop_map(|e| toml::Value::Float(10f64.powi(e))),
+        "[a-z_./]{0,12}".prop_map(toml::Value::String),
+        any::<bool>().prop_map(toml::Value::Boolean),
+    ]
+}
+
+fn value() -> impl Strategy<Value = toml::Value> {
+    prop_oneof![
+        4 => scalar(),
+        1 => prop::collection::vec(scalar(), 0..5).prop_map(toml::Value::Array),
+        1 => prop::collection::btree_map("[a-z_]{1,8}", scalar(), 0..3)
+            .prop_map(|m| toml::Value::Table(m.into_iter().collect())),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1024))]
+
+    /// Any TOML value under any key of the cases with streams and roughness tables is run
+    /// through the loader without a panic or an abort (it loads or is refused).
+    #[test]
+    fn arbitrary_values_under_every_key_never_panic(
+        file in 0..FUZZED.len(),
+        pick in any::<prop::sample::Index>(),
+        x in value(),
+    ) {
+        let path = Path::new(FUZZED[file]);
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut t: toml::Value = toml::from_str(&text).unwrap();
+        let mut paths = Vec::new();
+        all_paths(&t, &mut Vec::new(), &mut paths);
+        let at = pick.get(&paths).clone();
+        prop_assert!(set_value(&mut t, &at, x));
+        let _ = splat::case::parse_case(&toml::to_string(&t).unwrap(), path);
+    }
 }

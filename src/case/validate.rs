@@ -144,8 +144,9 @@ pub(super) fn validate(case: &mut Case) -> V {
     corners("domain", &case.domain.min, &case.domain.max)?;
     materials(case)?;
     fluid(case)?;
+    let domain = case.domain.clone();
     for (i, wall) in case.walls.iter_mut().enumerate() {
-        self::wall(&format!("walls[{i}]"), wall)?;
+        self::wall(&format!("walls[{i}]"), wall, &domain)?;
     }
     substrates(case)?;
     analysis(case)
@@ -417,7 +418,7 @@ fn fluid(case: &Case) -> V {
     Ok(())
 }
 
-fn wall(p: &str, wall: &mut Wall) -> V {
+fn wall(p: &str, wall: &mut Wall, domain: &super::schema::Domain) -> V {
     if let Some(t) = wall.temperature()
         && !(t.is_finite() && t > 0.0)
     {
@@ -451,6 +452,12 @@ fn wall(p: &str, wall: &mut Wall) -> V {
             ..
         } => {
             finite_all(&format!("{p}.point"), point)?;
+            if !(0..3).all(|k| domain.min[k] <= point[k] && point[k] <= domain.max[k]) {
+                bad(
+                    format!("{p}.point"),
+                    format!("{point:?} is outside the domain"),
+                )?;
+            }
             positive_all(&format!("{p}.size"), size)?;
             roughness(&format!("{p}.roughness"), r, [size[0], size[1]])
         }

@@ -127,7 +127,7 @@ impl RoughSurface {
         let scale = spec.ra / (sigma * (2.0 / std::f64::consts::PI).sqrt());
         let first = [0, 1].map(|k| (spec.min[k] / dx).floor() as i64);
         let last = [0, 1].map(|k| (spec.max[k] / dx).ceil() as i64);
-        let n = [0, 1].map(|k| (last[k] - first[k] + 1) as usize);
+        let n = [0, 1].map(|k| (last[k] - first[k] + 1).max(2) as usize);
         let m = 6usize; // filter half-width
         let (wx, wy) = (n[0] + 2 * m, n[1] + 2 * m);
         let white: Vec<f64> = (0..wy)
