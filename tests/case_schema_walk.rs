@@ -17,26 +17,39 @@ fn case_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// Paths (as lists of keys and indices) of the numeric leaves of `v`.
-fn numeric_leaves(v: &serde_json::Value, at: &mut Vec<Key>, out: &mut Vec<Vec<Key>>) {
+/// Paths (as lists of keys and indices) of the values of `v` that `pick` accepts, `v`'s
+/// own excluded.
+fn paths(
+    v: &serde_json::Value,
+    at: &mut Vec<Key>,
+    out: &mut Vec<Vec<Key>>,
+    pick: &dyn Fn(&serde_json::Value) -> bool,
+) {
+    if !at.is_empty() && pick(v) {
+        out.push(at.clone());
+    }
     match v {
-        serde_json::Value::Number(_) => out.push(at.clone()),
         serde_json::Value::Object(m) => {
             for (k, v) in m {
                 at.push(Key::Name(k.clone()));
-                numeric_leaves(v, at, out);
+                paths(v, at, out, pick);
                 at.pop();
             }
         }
         serde_json::Value::Array(a) => {
             for (i, v) in a.iter().enumerate() {
                 at.push(Key::Index(i));
-                numeric_leaves(v, at, out);
+                paths(v, at, out, pick);
                 at.pop();
             }
         }
         _ => {}
     }
+}
+
+/// Paths of the numeric leaves of `v`.
+fn numeric_leaves(v: &serde_json::Value, at: &mut Vec<Key>, out: &mut Vec<Vec<Key>>) {
+    paths(v, at, out, &|v| v.is_number());
 }
 
 #[derive(Clone, Debug)]
@@ -197,30 +210,6 @@ fn every_number_of_a_material_file_refuses_nan_and_infinities_by_name() {
     assert!(walked > 10, "only {walked} material keys walked");
 }
 
-/// Every key path of `v`, tables and arrays included (so a whole table can be replaced).
-fn all_paths(v: &toml::Value, at: &mut Vec<Key>, out: &mut Vec<Vec<Key>>) {
-    if !at.is_empty() {
-        out.push(at.clone());
-    }
-    match v {
-        toml::Value::Table(t) => {
-            for (k, v) in t {
-                at.push(Key::Name(k.clone()));
-                all_paths(v, at, out);
-                at.pop();
-            }
-        }
-        toml::Value::Array(a) => {
-            for (i, v) in a.iter().enumerate() {
-                at.push(Key::Index(i));
-                all_paths(v, at, out);
-                at.pop();
-            }
-        }
-        _ => {}
-    }
-}
-
 /// Cases with streams, rough walls, rough substrates and material files.
 const FUZZED: [&str; 4] = [
     "cases/paper/buildup_20.toml",
@@ -263,9 +252,10 @@ proptest! {
         let path = Path::new(FUZZED[file]);
         let text = std::fs::read_to_string(path).unwrap();
         let mut t: toml::Value = toml::from_str(&text).unwrap();
-        let mut paths = Vec::new();
-        all_paths(&t, &mut Vec::new(), &mut paths);
-        let at = pick.get(&paths).clone();
+        // Every key path, tables and arrays included (so a whole table can be replaced).
+        let mut all = Vec::new();
+        paths(&serde_json::to_value(&t).unwrap(), &mut Vec::new(), &mut all, &|_| true);
+        let at = pick.get(&all).clone();
         prop_assert!(set_value(&mut t, &at, x));
         let _ = splat::case::parse_case(&toml::to_string(&t).unwrap(), path);
     }
