@@ -107,11 +107,8 @@ fn every_numeric_key_refuses_nan_and_infinities_by_name() {
     for file in &files {
         let text = std::fs::read_to_string(file).unwrap();
         let case = splat::case::parse_case(&text, file).unwrap();
-        let json = serde_json::to_value(&case).unwrap();
-        let mut leaves = Vec::new();
-        numeric_leaves(&json, &mut Vec::new(), &mut leaves);
         let input: toml::Value = toml::from_str(&text).unwrap();
-        for path in leaves {
+        for path in case_paths(&case, &input) {
             let name = dotted(&path);
             for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let mut t = input.clone();
@@ -259,4 +256,153 @@ proptest! {
         prop_assert!(set_value(&mut t, &at, x));
         let _ = splat::case::parse_case(&toml::to_string(&t).unwrap(), path);
     }
+}
+
+/// The case-file reference's rows up to the material-file table: (key names, bounds).
+fn documented() -> Vec<(Vec<String>, String)> {
+    let text = std::fs::read_to_string("docs/case-file.md").unwrap();
+    let mut rows = Vec::new();
+    for line in text.lines() {
+        if line.starts_with("Material files") {
+            break;
+        }
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() < 7 || !cells[1].starts_with('`') {
+            continue;
+        }
+        let keys = cells[1]
+            .split(',')
+            .filter_map(|k| k.trim().strip_prefix('`')?.split('`').next())
+            .map(str::to_string)
+            .collect();
+        rows.push((keys, cells[5].to_string()));
+    }
+    rows
+}
+
+/// The reference's name of a schema path: indices dropped (`materials[0].density` ->
+/// `materials[].density`), roughness tables under their own prefix, level names kept.
+fn reference_name(path: &[Key]) -> String {
+    let mut s = String::new();
+    for part in dotted(path).split('[') {
+        match part.split_once(']') {
+            // An index: `[]` once per key.
+            Some((_, rest)) if s.ends_with("[]") => s.push_str(rest),
+            Some((_, rest)) => s.push_str(&format!("[]{rest}")),
+            None => s.push_str(part),
+        }
+    }
+    // A vector key's components are the key itself.
+    let s = s.trim_end_matches("[]").to_string();
+    match s.find(".roughness.") {
+        Some(i) => s[i + 1..].to_string(),
+        None => s,
+    }
+}
+
+/// A value outside a bound the reference states plainly (None: a bound in words).
+fn outside(bound: &str) -> Option<f64> {
+    for (interval, x) in [
+        ("(0, 1]", 1.5),
+        ("[0, 1]", 1.5),
+        ("(0, 0.1]", 0.2),
+        ("(0, 100]", 101.0),
+        ("1–4", 5.0),
+        ("0–2", 3.0),
+        ("1–10,000", 10_001.0),
+    ] {
+        let rest = bound.strip_prefix(interval);
+        if rest.is_some_and(|r| r.is_empty() || r.starts_with([' ', ',', ';'])) {
+            return Some(x);
+        }
+    }
+    Some(match bound.split([',', ';']).next()?.trim() {
+        "> 0" | "each > 0" | "both > 0" => 0.0,
+        "≥ 0" => -1.0,
+        "≥ 1" => 0.0,
+        _ => return None,
+    })
+}
+
+/// The numeric paths of a case: those of the loaded case serialised back (every field of
+/// every table it uses, defaults included) and those the input gives (streams, which the
+/// loader expands into bodies).
+fn case_paths(case: &splat::case::Case, input: &toml::Value) -> Vec<Vec<Key>> {
+    let mut leaves = Vec::new();
+    numeric_leaves(
+        &serde_json::to_value(case).unwrap(),
+        &mut Vec::new(),
+        &mut leaves,
+    );
+    numeric_leaves(
+        &serde_json::to_value(input).unwrap(),
+        &mut Vec::new(),
+        &mut leaves,
+    );
+    leaves.sort_by_key(|p| dotted(p));
+    leaves.dedup_by_key(|p| dotted(p));
+    leaves
+}
+
+#[test]
+fn every_numeric_key_is_documented_and_its_stated_bound_enforced() {
+    let rows = documented();
+    let row = |name: &str| rows.iter().find(|(keys, _)| keys.iter().any(|k| k == name));
+    let mut files = Vec::new();
+    case_files(Path::new("cases"), &mut files);
+    files.sort();
+    let (mut undocumented, mut enforced) = (std::collections::BTreeSet::new(), 0);
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        let case = splat::case::parse_case(&text, file).unwrap();
+        let input: toml::Value = toml::from_str(&text).unwrap();
+        for path in case_paths(&case, &input) {
+            let name = reference_name(&path);
+            let Some((_, bound)) = row(&name) else {
+                undocumented.insert(name);
+                continue;
+            };
+            let Some(x) = outside(bound) else { continue };
+            let mut t = input.clone();
+            let integer = matches!(lookup(&input, &path), Some(toml::Value::Integer(_)));
+            let v = if integer {
+                toml::Value::Integer(x as i64)
+            } else {
+                toml::Value::Float(x)
+            };
+            if !set_value(&mut t, &path, v) {
+                continue;
+            }
+            let key = dotted(&path);
+            // A vector's message names the vector.
+            let named = key.trim_end_matches(|c: char| c == ']' || c.is_ascii_digit());
+            let named = named.strip_suffix('[').unwrap_or(&key);
+            match splat::case::parse_case(&toml::to_string(&t).unwrap(), file) {
+                Ok(_) => panic!("{}: {key} = {x} ({bound}) was accepted", file.display()),
+                Err(e) => {
+                    let msg = e.to_string();
+                    assert!(
+                        msg.contains(named),
+                        "{}: {key} = {x}: {msg}",
+                        file.display()
+                    );
+                }
+            }
+            enforced += 1;
+        }
+    }
+    assert!(
+        undocumented.is_empty(),
+        "keys missing from docs/case-file.md: {undocumented:?}"
+    );
+    assert!(enforced > 100, "only {enforced} bounds enforced");
+}
+
+/// The value at `path` of the input, if the input gives it.
+fn lookup<'a>(v: &'a toml::Value, path: &[Key]) -> Option<&'a toml::Value> {
+    path.iter().try_fold(v, |v, k| match (k, v) {
+        (Key::Name(n), toml::Value::Table(t)) => t.get(n),
+        (Key::Index(i), toml::Value::Array(a)) => a.get(*i),
+        _ => None,
+    })
 }

@@ -30,6 +30,18 @@ fn finite(field: &str, v: f64) -> V {
     }
 }
 
+/// `{p}.temperature` in K, > 0.
+fn temperature(p: &str, t: f64) -> V {
+    if t.is_finite() && t > 0.0 {
+        Ok(())
+    } else {
+        bad(
+            format!("{p}.temperature"),
+            format!("expected a temperature in K > 0, got {t}"),
+        )
+    }
+}
+
 fn positive(field: &str, v: f64) -> V {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -339,13 +351,7 @@ fn fluid(case: &Case) -> V {
                 ),
             )?;
         }
-        let t = body.temperature();
-        if !(t.is_finite() && t > 0.0) {
-            bad(
-                format!("{p}.temperature"),
-                format!("expected a temperature in K > 0, got {t}"),
-            )?;
-        }
+        temperature(&p, body.temperature())?;
         let (smallest, field) = match body {
             FluidBody::Block {
                 min, max, velocity, ..
@@ -419,13 +425,8 @@ fn fluid(case: &Case) -> V {
 }
 
 fn wall(p: &str, wall: &mut Wall, domain: &super::schema::Domain) -> V {
-    if let Some(t) = wall.temperature()
-        && !(t.is_finite() && t > 0.0)
-    {
-        bad(
-            format!("{p}.temperature"),
-            format!("expected a temperature in K > 0, got {t}"),
-        )?;
+    if let Some(t) = wall.temperature() {
+        temperature(p, t)?;
     }
     if !(1..=4).contains(&wall.layers()) {
         bad(
@@ -585,6 +586,15 @@ pub(super) fn streams(case: &Case) -> V {
                 format!("expected > region_min per axis, got {:?}", st.region_max),
             )?;
         }
+        // Checked here too, so that the message names the stream, not a droplet of it.
+        temperature(&p, st.temperature)?;
+        let inset = st.surface_inset;
+        if !(0.0..=2.0).contains(&inset) {
+            bad(
+                format!("{p}.surface_inset"),
+                format!("expected a number of particle radii in [0, 2], got {inset}"),
+            )?;
+        }
     }
     Ok(())
 }
@@ -608,13 +618,7 @@ fn substrates(case: &Case) -> V {
             Some(_) => {}
         }
         corners(&p, &sub.min, &sub.max)?;
-        let t = sub.temperature;
-        if !(t.is_finite() && t > 0.0) {
-            bad(
-                format!("{p}.temperature"),
-                format!("expected a temperature in K > 0, got {t}"),
-            )?;
-        }
+        temperature(&p, sub.temperature)?;
         if let Some(hc) = sub.contact_conductance {
             positive(&format!("{p}.contact_conductance"), hc)?;
         }
