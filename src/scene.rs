@@ -168,7 +168,7 @@ pub fn sample(case: &Case, level: Level) -> Result<Particles, crate::case::CaseE
         let Some(surf) = rg.surface.as_deref() else {
             continue;
         };
-        if let Some(x) = fluid.x.iter().find(|x| surf.phi(x) < 0.5 * s) {
+        if let Some(x) = fluid.x.iter().find(|x| surf.phi(x, 0.5 * s) < 0.5 * s) {
             return Err(crate::case::CaseError::Invalid {
                 file: case.source.clone(),
                 field: "fluid".into(),
@@ -559,8 +559,10 @@ fn wall_point(wall: &Wall, x: Vec3) -> WallPoint {
             Some(r) => {
                 let e = 0.25 * r.field.spacing[0].min(r.field.spacing[1]);
                 WallPoint {
-                    normal: r.normal(&x, e),
-                    depth: (-r.phi(&x)).max(0.0),
+                    // The wall particles lie within a vertical distance of the surface, which
+                    // bounds the search (no cap needed).
+                    normal: r.normal(&x, e, f64::INFINITY),
+                    depth: (-r.phi(&x, f64::INFINITY)).max(0.0),
                 }
             }
             None => WallPoint {

@@ -361,18 +361,27 @@ pub fn solid_fraction(solver: &Solver) -> f64 {
     if total > 0.0 { rigid / total } else { 0.0 }
 }
 
+/// Heights above a rough surface are exact up to this many lattice spacings (the splat
+/// metrics look within a few).
+pub const HEIGHT_CAP_SPACINGS: f64 = 8.0;
+
 /// The surface the splat lies on: the plane z = `surface_z`, or the case's rough wall or
 /// substrate (the first one), whose height above a point is phi (the distance to it).
 pub enum Surface {
     /// z = this.
     Plane(f64),
-    /// A rough surface.
-    Rough(std::sync::Arc<splat_solver::rough_surface::RoughSurface>),
+    /// A rough surface, and the height up to which its distance is exact \[m\] (the metrics
+    /// test heights within a few spacings).
+    Rough(
+        std::sync::Arc<splat_solver::rough_surface::RoughSurface>,
+        f64,
+    ),
 }
 
 impl Surface {
-    /// The surface of `case`: its first rough wall or substrate, else z = `surface_z`.
-    pub fn of(case: &Case, surface_z: f64) -> Self {
+    /// The surface of `case`: its first rough wall or substrate, else z = `surface_z`; for
+    /// metrics at lattice spacing `s`.
+    pub fn of(case: &Case, surface_z: f64, s: f64) -> Self {
         let walls = case.walls.iter().filter_map(|w| match w {
             crate::case::Wall::Rough { roughness, .. } => roughness.surface.clone(),
             _ => None,
@@ -382,7 +391,7 @@ impl Surface {
             .iter()
             .filter_map(|s| s.roughness.as_ref()?.surface.clone());
         match walls.chain(subs).next() {
-            Some(r) => Surface::Rough(r),
+            Some(r) => Surface::Rough(r, HEIGHT_CAP_SPACINGS * s),
             None => Surface::Plane(surface_z),
         }
     }
@@ -391,7 +400,7 @@ impl Surface {
     pub fn height(&self, x: &splat_solver::Vec3) -> f64 {
         match self {
             Surface::Plane(z) => x.z - z,
-            Surface::Rough(r) => r.phi(x),
+            Surface::Rough(r, cap) => r.phi(x, *cap),
         }
     }
 }
@@ -407,7 +416,7 @@ pub fn interface_temperature(solver: &Solver, case: &Case) -> f64 {
     let bx = solver.boundary.x();
     let rough = spec.roughness.as_ref().and_then(|r| r.surface.clone());
     let depth = |x: &splat_solver::Vec3| match &rough {
-        Some(r) => -r.phi(x),
+        Some(r) => -r.phi(x, 2.0 * s),
         None => spec.max[2] - x.z,
     };
     (0..sub.substrate.len())

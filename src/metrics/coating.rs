@@ -255,7 +255,7 @@ mod tests {
             for j in 14..26 {
                 for i in 14..26 {
                     let p = Vec3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5);
-                    if surf.phi(&p) > 0.0 {
+                    if surf.phi(&p, 2.0) > 0.0 {
                         x.push(p);
                     }
                 }

@@ -91,7 +91,7 @@ impl SpreadTracker {
         let mut times = profile_times.to_vec();
         times.sort_by(f64::total_cmp);
         Self {
-            surface: Surface::of(case, surface_z),
+            surface: Surface::of(case, surface_z, s),
             diameter,
             s,
             series: Vec::new(),
@@ -310,7 +310,7 @@ impl SpreadTracker {
         }
         let kernel = *solver.kernel();
         let rough = match &self.surface {
-            Surface::Rough(r) => Some(r.clone()),
+            Surface::Rough(r, _) => Some(r.clone()),
             Surface::Plane(_) => None,
         };
         if let Some(r) = rough.filter(|r| !r.pockets.is_empty()) {

@@ -18,6 +18,7 @@
 pub mod boundary;
 pub mod buffer;
 pub mod domain;
+pub mod height_distance;
 pub mod kernel;
 pub mod linsolve;
 pub mod model;

@@ -198,13 +198,13 @@ impl RoughSurface {
         self
     }
 
-    /// Approximate signed distance to the surface \[m\]: negative in the solid.
-    pub fn phi(&self, x: &Vec3) -> f64 {
+    /// Signed distance to the surface \[m\], negative in the solid: the distance to the
+    /// height field's surface ([`crate::height_distance::distance`], exact where it is at
+    /// most `cap`, of larger magnitude beyond), raised inside the pockets.
+    pub fn phi(&self, x: &Vec3, cap: f64) -> f64 {
         let f = &self.field;
-        let e = 0.5 * f.spacing[0].min(f.spacing[1]);
-        let gx = (f.height(x.x + e, x.y) - f.height(x.x - e, x.y)) / (2.0 * e);
-        let gy = (f.height(x.x, x.y + e) - f.height(x.x, x.y - e)) / (2.0 * e);
-        let mut phi = (x.z - f.height(x.x, x.y)) / (1.0 + gx * gx + gy * gy).sqrt();
+        let vertical = x.z - f.height(x.x, x.y);
+        let mut phi = crate::height_distance::distance(f, x, cap).copysign(vertical);
         for p in &self.pockets {
             let d = x - p.centre;
             let a = p.semi_axes;
@@ -221,16 +221,17 @@ impl RoughSurface {
 
     /// Whether x lies in the solid.
     pub fn solid(&self, x: &Vec3) -> bool {
-        self.phi(x) < 0.0
+        self.phi(x, 0.0) < 0.0
     }
 
     /// Unit normal of the surface through x, pointing out of the solid (central differences
-    /// of phi with step `e`).
-    pub fn normal(&self, x: &Vec3, e: f64) -> Vec3 {
+    /// of phi with step `e`, phi exact within `cap`).
+    pub fn normal(&self, x: &Vec3, e: f64, cap: f64) -> Vec3 {
+        let phi = |y: Vec3| self.phi(&y, cap);
         let g = Vec3::new(
-            self.phi(&(x + Vec3::x() * e)) - self.phi(&(x - Vec3::x() * e)),
-            self.phi(&(x + Vec3::y() * e)) - self.phi(&(x - Vec3::y() * e)),
-            self.phi(&(x + Vec3::z() * e)) - self.phi(&(x - Vec3::z() * e)),
+            phi(x + Vec3::x() * e) - phi(x - Vec3::x() * e),
+            phi(x + Vec3::y() * e) - phi(x - Vec3::y() * e),
+            phi(x + Vec3::z() * e) - phi(x - Vec3::z() * e),
         );
         let n = g.norm();
         if n > 0.0 { g / n } else { Vec3::z() }
@@ -266,7 +267,7 @@ impl RoughSurface {
                         lo[1] + (j as f64 + 0.5) * s,
                         z,
                     );
-                    let phi = self.phi(&x);
+                    let phi = self.phi(&x, thickness);
                     if phi < 0.0 && -phi < thickness {
                         out.push(x);
                     }
@@ -405,10 +406,11 @@ mod tests {
         // phi is a distance near the surface: |grad phi| near 1 away from the pockets.
         let x = Vec3::new(1e-5, 1e-5, surf.field.height(1e-5, 1e-5) + 5e-7);
         let e = 1e-7;
+        let phi = |y: Vec3| surf.phi(&y, 1e-5);
         let n = Vec3::new(
-            surf.phi(&(x + Vec3::x() * e)) - surf.phi(&(x - Vec3::x() * e)),
-            surf.phi(&(x + Vec3::y() * e)) - surf.phi(&(x - Vec3::y() * e)),
-            surf.phi(&(x + Vec3::z() * e)) - surf.phi(&(x - Vec3::z() * e)),
+            phi(x + Vec3::x() * e) - phi(x - Vec3::x() * e),
+            phi(x + Vec3::y() * e) - phi(x - Vec3::y() * e),
+            phi(x + Vec3::z() * e) - phi(x - Vec3::z() * e),
         ) / (2.0 * e);
         assert!((n.norm() - 1.0).abs() < 0.2, "{}", n.norm());
     }
