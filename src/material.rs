@@ -141,8 +141,9 @@ pub fn resolve(case: &mut Case) -> Result<(), (String, String)> {
                 return Err((
                     field,
                     format!(
-                        "{}: field `{k}`: expected a finite number, got {v}",
-                        path.display()
+                        "{}: field `{k}`: {}",
+                        path.display(),
+                        crate::case::finite::message(v)
                     ),
                 ));
             }
