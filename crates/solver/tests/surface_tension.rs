@@ -133,3 +133,47 @@ fn volume_gradient_is_the_colour_gradient_over_both_lists() {
         "{fluid} fluid, {walled} by the walls"
     );
 }
+
+/// A flat film, periodic along x and y, has no curvature: CSF puts no force on any of its
+/// particles, however thin the film. In films up to four layers thick, particles see
+/// neighbours of the opposite face, whose normals point the other way; counting them in
+/// the divergence reads a curvature of the clamp's size, 4 / h, in the inner layers (the
+/// film swelled at 0.24 m/s after 2 ms in the Taylor-Culick sheet).
+#[test]
+fn flat_films_of_any_thickness_feel_no_capillary_force() {
+    let (r, sigma, rho) = (0.0005, 1.0, 1000.0);
+    let s = 2.0 * r;
+    for layers in [2usize, 3, 4, 8] {
+        let mut p = ParticleSet::default();
+        for i in 0..16 {
+            for j in 0..16 {
+                for k in 0..layers {
+                    let x = Vec3::new(
+                        (i as f64 + 0.5) * s - 0.008,
+                        (j as f64 + 0.5) * s - 0.008,
+                        (k as f64 + 0.5 - 0.5 * layers as f64) * s,
+                    );
+                    p.push_fluid(x, Vec3::zeros(), s * s * s, rho, 0);
+                }
+            }
+        }
+        let domain = Domain {
+            min: Vec3::new(-0.008, -0.008, -0.02),
+            max: Vec3::new(0.008, 0.008, 0.02),
+            periodic: [true, true, false],
+        };
+        let solver = Solver::new(
+            common::params(r, Vec3::zeros()),
+            domain,
+            p,
+            WallParticles::default(),
+        )
+        .unwrap();
+        let mut csf = Brackbill1992::new(vec![sigma], vec![rho], solver.kernel());
+        let (accel, _) = common::apply_stage(&solver, &mut csf, 1e-4);
+        // sigma / (rho s^2) is the scale of a force of curvature 1 / s.
+        let scale = sigma / (rho * s * s);
+        let worst = accel.iter().map(|a| a.norm()).fold(0.0, f64::max);
+        assert!(worst < 1e-9 * scale, "{layers} layers: |a| up to {worst:e} m/s^2");
+    }
+}

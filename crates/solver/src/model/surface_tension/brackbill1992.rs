@@ -14,7 +14,9 @@
 //! kinetic energy, see the README). Where |m_i| h > `NORMAL_THRESHOLD` the particle is a
 //! surface particle with unit inward normal mh_i = m_i / |m_i|. The curvature is
 //! kappa_i = -div(mh) = -2 sum_j V_j (mh_j - mh_i) . grad W_ij / (tr M_i - mh_i^T M_i mh_i)
-//! over surface neighbours, M_i = -sum_j V_j x_ij (x) grad W_ij their moment matrix: the
+//! over surface neighbours on i's side of the fluid (mh_i . mh_j > 0: in a film up to four
+//! layers thick the opposite face's normals point the other way and would read a curvature
+//! of a flat film), M_i = -sum_j V_j x_ij (x) grad W_ij their moment matrix: the
 //! divergence renormalised by the moment matrix's part tangential to the surface, so that
 //! it is exact for the normal field of a sphere, x / |x|, whether the neighbours lie in one
 //! shell or fill the support (normalising by tr M / 3 instead reads 3 / R on a shell of
@@ -197,6 +199,10 @@ impl Stage for Brackbill1992 {
             for (&j, &gf) in js.iter().zip(gs) {
                 let j = j as usize;
                 let Some(mj) = unit(j) else { continue };
+                // A neighbour on the film's other face.
+                if mj.dot(&mi) <= 0.0 {
+                    continue;
+                }
                 let xij = d.delta(&p.x[i], &p.x[j]);
                 let g = xij * (p.rest_volume[j] * gf);
                 div += (mj - mi).dot(&g);
