@@ -369,6 +369,41 @@ fn droplet_at_rest_stays_at_rest() {
     assert!(mean < 0.05 * 4.8e-6, "kinetic energy {mean} J at rest");
 }
 
+/// The Taylor-Culick sheet (4 mm thick, four spacings at smoke): the analysis measures
+/// what it says. The half length starts at the block's, Culick's speed is
+/// sqrt(2 sigma / (rho h)) of the case, the reported speed is the least-squares fall of the
+/// half length over the run's second half (recomputed here from `series.csv`), and the
+/// sheet retracts. Whether the speed meets Culick's is the report's verdict (at smoke the
+/// edge runs at 0.68 m/s, 4 % slow, from 5 to 14 ms, then the rim tears off; see
+/// docs/physics.md, Known limitations).
+#[test]
+fn sheet_retraction_reports_the_edge_speed_against_culick() {
+    let (out, m) = run_smoke("cases/verification/sheet_retraction.toml", "sheet");
+    let l = series(&out, "half_length");
+    assert!((l[0].1 - 0.06).abs() < 1e-12, "starts at {}", l[0].1);
+    let culick = m["retraction_speed_culick"].as_f64().unwrap();
+    assert!((culick - (2.0f64 / (1000.0 * 0.004)).sqrt()).abs() < 1e-12);
+    let late: Vec<&(f64, f64)> = l.iter().filter(|(t, _)| *t >= 0.015 - 1e-12).collect();
+    let n = late.len() as f64;
+    let (mt, my) = (
+        late.iter().map(|p| p.0).sum::<f64>() / n,
+        late.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = late.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    let sxx: f64 = late.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let speed = m["retraction_speed"].as_f64().unwrap();
+    assert!(
+        (speed + sxy / sxx).abs() < 1e-9 * culick,
+        "{speed} vs {}",
+        -sxy / sxx
+    );
+    let e = m["retraction_speed_error"].as_f64().unwrap();
+    assert!((e - (speed / culick - 1.0).abs()).abs() < 1e-12);
+    let whole = m["sheet_largest_fraction"].as_f64().unwrap();
+    assert!(whole > 0.0 && whole <= 1.0 + 1e-12, "{whole}");
+    assert!(l.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) < 0.06 - 0.005);
+}
+
 /// The seed's droplet on a free-slip wall spreads (smoke level: spread factor
 /// 0.39 at the start, largest 2.52 at 0.6 us, then the one-particle-thick sheet tears).
 #[test]

@@ -4,7 +4,9 @@ use crate::case::{Case, FluidBody, Wall};
 use splat_solver::pipeline::Solver;
 use splat_solver::state::Phase;
 
+mod sheet;
 mod thermal;
+pub use sheet::{half_length, sheet_retraction};
 pub use thermal::{Conduction1d, ContactTemperature, Stefan};
 
 /// Geometry of a hydrostatic column: floor height \[m\] and base area [m^2], from the case's

@@ -418,7 +418,7 @@ pub enum FluidBody {
         /// Lower corner in m. Required; inside the domain.
         min: Vec3,
         /// Upper corner in m. Required; > `min` per axis, inside the domain,
-        /// every side >= 10 particle radii at every level.
+        /// every side >= 4 particle radii (a sheet two spacings thick) at every level.
         max: Vec3,
         /// Initial velocity in m/s. Default zero; finite.
         velocity: Vec3,
@@ -790,6 +790,12 @@ pub enum Analysis {
     /// Oscillating droplet: mode-2 `deformation` series; measured period against Rayleigh's
     /// omega^2 = 8 sigma / (rho R^3) of the first material and the volume-equivalent radius.
     OscillatingDroplet {},
+    /// Taylor-Culick retraction: `fluid[0]`, a block of thickness h along z (periodic along
+    /// y, free along x), retracts from its two free edges; series `half_length`, half the
+    /// x extent of the fluid; its speed over the second half of the run against Culick's
+    /// v = sqrt(2 sigma / (rho h)) of the first material; the largest connected part of
+    /// the sheet at the end.
+    SheetRetraction {},
 }
 
 fn default_gravity() -> Vec3 {

@@ -287,6 +287,7 @@ enum AnalysisKind {
     Stefan,
     ContactTemperature,
     SlidingFilm,
+    SheetRetraction,
 }
 
 #[derive(Deserialize)]
@@ -345,6 +346,10 @@ impl TryFrom<AnalysisRaw> for Analysis {
             AnalysisKind::OscillatingDroplet => {
                 only("kind = \"oscillating_droplet\"", &present, &["kind"])?;
                 Analysis::OscillatingDroplet {}
+            }
+            AnalysisKind::SheetRetraction => {
+                only("kind = \"sheet_retraction\"", &present, &["kind"])?;
+                Analysis::SheetRetraction {}
             }
             AnalysisKind::Stefan => {
                 let t = "kind = \"stefan\"";

@@ -352,7 +352,7 @@ fn fluid(case: &Case) -> V {
             )?;
         }
         temperature(&p, body.temperature())?;
-        let (smallest, field) = match body {
+        let (smallest, field, radii) = match body {
             FluidBody::Block {
                 min, max, velocity, ..
             } => {
@@ -367,7 +367,7 @@ fn fluid(case: &Case) -> V {
                 let side = (0..3)
                     .map(|a| max[a] - min[a])
                     .fold(f64::INFINITY, f64::min);
-                (side, format!("{p}.max"))
+                (side, format!("{p}.max"), 4.0)
             }
             FluidBody::Sphere {
                 center,
@@ -405,16 +405,16 @@ fn fluid(case: &Case) -> V {
                     )?;
                 }
                 let smallest = stretch.iter().fold(f64::INFINITY, |m, &v| m.min(v));
-                (diameter * smallest, format!("{p}.diameter"))
+                (diameter * smallest, format!("{p}.diameter"), 10.0)
             }
         };
         for (level, spec) in case.levels.iter() {
-            let need = 10.0 * spec.particle_radius;
+            let need = radii * spec.particle_radius;
             if smallest < need {
                 bad(
                     &field,
                     format!(
-                        "smallest extent {smallest} m is below 10 particle radii \
+                        "smallest extent {smallest} m is below {radii} particle radii \
                          ({need} m) at level {level}"
                     ),
                 )?;
@@ -706,6 +706,30 @@ fn analysis(case: &Case) -> V {
             "analysis.kind",
             "an oscillating_droplet analysis needs materials[0].surface_tension > 0",
         )?;
+    }
+    if let Some(Analysis::SheetRetraction {}) = case.analysis {
+        if !case
+            .materials
+            .first()
+            .is_some_and(|m| m.surface_tension > 0.0)
+        {
+            bad(
+                "analysis.kind",
+                "a sheet_retraction analysis needs materials[0].surface_tension > 0",
+            )?;
+        }
+        if !matches!(case.fluid.first(), Some(FluidBody::Block { .. })) {
+            bad(
+                "analysis.kind",
+                "a sheet_retraction analysis needs fluid[0] to be a block (the sheet)",
+            )?;
+        }
+        if case.domain.periodic[0] {
+            bad(
+                "domain.periodic",
+                "a sheet_retraction analysis needs x not periodic (the free edges)",
+            )?;
+        }
     }
     if let Some(Analysis::Stefan { surface_z }) = case.analysis {
         if !surface_z.is_finite() {

@@ -197,6 +197,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Sphericity {}) => header.push("sphericity"),
         Some(Analysis::Spread { .. }) => header.extend(["spread_factor", "deposit_spread_factor"]),
         Some(Analysis::OscillatingDroplet {}) => header.push("deformation"),
+        Some(Analysis::SheetRetraction {}) => header.push("half_length"),
         Some(Analysis::SlidingFilm { .. }) => header.extend(["film_speed", "film_speed_exact"]),
         None => {}
     }
@@ -362,6 +363,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     row.extend(tracker.sample(&solver, t))
                 }
                 Some(Analysis::OscillatingDroplet {}) => row.push(analysis::deformation(&solver)),
+                Some(Analysis::SheetRetraction {}) => row.push(analysis::half_length(&solver)),
                 Some(Analysis::SlidingFilm { .. }) => {
                     let f = film.as_ref().expect("validated: a moving block");
                     let (u, exact) = (f.measured(&solver), f.exact(t));
@@ -627,6 +629,10 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     (t / rayleigh - 1.0).abs(),
                 );
             }
+        }
+        Some(Analysis::SheetRetraction {}) => {
+            let samples = st.series.column("half_length");
+            analysis::sheet_retraction(case, &solver, &samples, &mut metrics);
         }
         Some(Analysis::SlidingFilm { .. }) => {
             let f = film.as_ref().expect("validated: a moving block");

@@ -67,6 +67,20 @@ impl Series {
         let cells: Vec<String> = values.iter().map(|v| format!("{v:e}")).collect();
         let _ = writeln!(self.text, "{}", cells.join(","));
     }
+
+    /// (t, value) of the column named `name` over the rows written (none if absent).
+    pub(super) fn column(&self, name: &str) -> Vec<(f64, f64)> {
+        let Some(k) = self.header.iter().position(|h| h == name) else {
+            return Vec::new();
+        };
+        self.text
+            .lines()
+            .filter_map(|line| {
+                let cells: Vec<&str> = line.split(',').collect();
+                Some((cells.first()?.parse().ok()?, cells.get(k)?.parse().ok()?))
+            })
+            .collect()
+    }
 }
 
 pub(super) fn write_frame(solver: &Solver, path: &Path, heat: bool) -> Result<(), RunError> {

@@ -174,6 +174,9 @@ fn flat_films_of_any_thickness_feel_no_capillary_force() {
         // sigma / (rho s^2) is the scale of a force of curvature 1 / s.
         let scale = sigma / (rho * s * s);
         let worst = accel.iter().map(|a| a.norm()).fold(0.0, f64::max);
-        assert!(worst < 1e-9 * scale, "{layers} layers: |a| up to {worst:e} m/s^2");
+        assert!(
+            worst < 1e-9 * scale,
+            "{layers} layers: |a| up to {worst:e} m/s^2"
+        );
     }
 }

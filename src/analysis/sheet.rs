@@ -1,0 +1,107 @@
+//! Taylor-Culick retraction of a free liquid sheet (G.I. Taylor, "The dynamics of thin
+//! sheets of fluid. III. Disintegration of fluid sheets", Proc. R. Soc. A 253 (1959) 313;
+//! F.E.C. Culick, "Comments on a ruptured soap film", J. Appl. Phys. 31 (1960) 1128): the
+//! rim of a sheet of thickness h, pulled by the surface tension of both faces, gathers the
+//! sheet it sweeps and moves at v = sqrt(2 sigma / (rho h)) once the start is forgotten,
+//! whatever the viscosity.
+
+use std::collections::BTreeMap;
+
+use crate::case::{Case, FluidBody};
+use splat_solver::pipeline::Solver;
+use splat_solver::state::Phase;
+
+/// Half the x extent of the fluid particles, to their outer surfaces \[m\] (0 without fluid).
+pub fn half_length(solver: &Solver) -> f64 {
+    let p = &solver.particles;
+    let r = solver.params().particle_radius;
+    let (lo, hi) = (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Fluid)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
+            (lo.min(p.x[i].x), hi.max(p.x[i].x))
+        });
+    if lo > hi { 0.0 } else { 0.5 * (hi - lo) + r }
+}
+
+/// Culick's speed sqrt(2 sigma / (rho h)) for the case's sheet \[m/s\] (`fluid[0]`, a block
+/// whose z extent is h; validated).
+pub fn culick_speed(case: &Case) -> Option<f64> {
+    let Some(FluidBody::Block { min, max, .. }) = case.fluid.first() else {
+        return None;
+    };
+    let m = case.materials.first()?;
+    Some((2.0 * m.surface_tension / (m.density * (max[2] - min[2]))).sqrt())
+}
+
+/// Least-squares slope of `samples` (t, y) with t >= `from` \[y/s\] (None below two).
+pub fn slope_from(samples: &[(f64, f64)], from: f64) -> Option<f64> {
+    let s: Vec<&(f64, f64)> = samples.iter().filter(|(t, _)| *t >= from).collect();
+    if s.len() < 2 {
+        return None;
+    }
+    let n = s.len() as f64;
+    let (mt, my) = (
+        s.iter().map(|p| p.0).sum::<f64>() / n,
+        s.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxx: f64 = s.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let sxy: f64 = s.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// The end-of-run metrics: `retraction_speed` (the half length's fall per second over the
+/// run's second half), `retraction_speed_culick`, `retraction_speed_error` (relative), and
+/// `sheet_largest_fraction`, the mass share of the largest part of the fluid whose
+/// particles lie within one support radius of each other.
+pub fn sheet_retraction(
+    case: &Case,
+    solver: &Solver,
+    samples: &[(f64, f64)],
+    metrics: &mut BTreeMap<String, f64>,
+) {
+    let culick = culick_speed(case);
+    let speed = slope_from(samples, 0.5 * case.end_time).map(|s| -s);
+    if let Some(v) = culick {
+        metrics.insert("retraction_speed_culick".into(), v);
+    }
+    if let Some(s) = speed {
+        metrics.insert("retraction_speed".into(), s);
+        if let Some(v) = culick {
+            metrics.insert("retraction_speed_error".into(), (s / v - 1.0).abs());
+        }
+    }
+    let p = &solver.particles;
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Fluid)
+        .collect();
+    let x: Vec<_> = fluid.iter().map(|&i| p.x[i]).collect();
+    let link = solver.kernel().support_radius();
+    let labels = crate::metrics::splat::clusters(&x, link);
+    let mut mass: BTreeMap<usize, f64> = BTreeMap::new();
+    for (k, &i) in fluid.iter().enumerate() {
+        *mass.entry(labels[k]).or_default() += p.mass[i];
+    }
+    let total: f64 = mass.values().sum();
+    let largest = mass.values().copied().fold(0.0, f64::max);
+    if total > 0.0 {
+        metrics.insert("sheet_largest_fraction".into(), largest / total);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slope_of_a_line_over_the_second_half() {
+        let s: Vec<(f64, f64)> = (0..11)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                // A start at rest, then a steady fall at 2 per second.
+                (t, if t < 0.5 { 3.0 } else { 3.0 - 2.0 * (t - 0.5) })
+            })
+            .collect();
+        assert!((slope_from(&s, 0.5).unwrap() + 2.0).abs() < 1e-12);
+        assert_eq!(slope_from(&s[..1], 0.0), None);
+    }
+}
