@@ -520,16 +520,47 @@ fn out_of_range_values() {
 }
 
 #[test]
-fn fluid_bodies_must_span_ten_radii_at_every_level() {
+fn fluid_bodies_must_span_their_minimum_at_every_level() {
+    // Spheres span 10 particle radii, blocks 4 (two spacings, a thin sheet).
     let m = assert_fails(
         &full_with("diameter = 0.2", "diameter = 0.05"),
         "fluid[1].diameter",
     );
-    assert!(m.contains("level smoke"), "{m}");
-    let coarse_only = MINIMAL.replace("max = [0.5, 0.5, 0.5]", "max = [0.5, 0.04, 0.5]");
+    assert!(
+        m.contains("level smoke") && m.contains("10 particle radii"),
+        "{m}"
+    );
+    let coarse_only = MINIMAL.replace("max = [0.5, 0.5, 0.5]", "max = [0.5, 0.019, 0.5]");
     let m = assert_fails(&coarse_only, "fluid[0]");
-    assert!(m.contains("level coarse"), "{m}");
-    assert!(parse(&MINIMAL.replace("max = [0.5, 0.5, 0.5]", "max = [0.5, 0.05, 0.5]")).is_ok());
+    assert!(
+        m.contains("level coarse") && m.contains("4 particle radii"),
+        "{m}"
+    );
+    assert!(parse(&MINIMAL.replace("max = [0.5, 0.5, 0.5]", "max = [0.5, 0.02, 0.5]")).is_ok());
+}
+
+/// A stefan analysis runs on a held wall, or on a colder block of the melt's own material
+/// below the surface; anything else is refused, naming analysis.kind.
+#[test]
+fn stefan_needs_a_held_wall_or_a_frozen_block() {
+    let text = std::fs::read_to_string("cases/verification/crust_on_frozen.toml").unwrap();
+    let at = |t: &str| parse_case(t, Path::new("cases/verification/crust_on_frozen.toml"));
+    assert!(at(&text).is_ok(), "{:?}", at(&text).err());
+    let warm = text.replacen("temperature = 900.0", "temperature = 1100.0", 1);
+    let m = at(&warm).expect_err("a warmer block").to_string();
+    assert!(
+        m.contains("analysis.kind") && m.contains("fluid[0] colder"),
+        "{m}"
+    );
+    let above = text.replacen("surface_z = 0.0", "surface_z = -0.01", 1);
+    assert!(at(&above).is_err(), "the block reaches above the surface");
+    let one = text
+        .split("[[fluid]]")
+        .take(2)
+        .collect::<Vec<_>>()
+        .join("[[fluid]]")
+        + "\n[analysis]\nkind = \"stefan\"\nsurface_z = 0.0\n";
+    assert!(at(&one).is_err(), "one block and no wall");
 }
 
 #[test]

@@ -510,7 +510,15 @@ fn crust_front_follows_neumann_at_two_resolutions() {
         assert!(m["enthalpy_balance_error"].as_f64().unwrap() < 1e-10);
     }
     // The same film with the crust growing twice as fast.
-    let dir = scratch("crust-fast-case");
+    let fast = with_crust_factor(case, 2.0, "crust-fast");
+    let (_, m) = run_level(&fast, "smoke", "crust-fast");
+    let dev = m["crust_front_deviation"].as_f64().unwrap();
+    assert!(dev > 1.0, "a doubled front constant passes: {dev}");
+}
+
+/// A copy of a verification-melt `case` with `physics.crust_growth_factor = factor`.
+fn with_crust_factor(case: &Path, factor: f64, tag: &str) -> std::path::PathBuf {
+    let dir = scratch(&format!("{tag}-case"));
     std::fs::create_dir_all(&dir).unwrap();
     let melt = std::fs::canonicalize("reference/materials/verification_melt.toml").unwrap();
     let text = std::fs::read_to_string(case)
@@ -521,13 +529,38 @@ fn crust_front_follows_neumann_at_two_resolutions() {
         )
         .replace(
             "contact_freezing = true",
-            "contact_freezing = true\ncrust_growth_factor = 2.0",
+            &format!("contact_freezing = true\ncrust_growth_factor = {factor:?}"),
         );
-    let fast = dir.join("crust_fast.toml");
-    std::fs::write(&fast, text).unwrap();
-    let (_, m) = run_level(&fast, "smoke", "crust-fast");
+    let path = dir.join(format!("{tag}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A melt on a block of its own frozen material (a droplet landing on an earlier splat)
+/// freezes at Neumann's rate for a half-space of that solid, lambda e^(lambda^2)
+/// (1 + erf(lambda)) = St / sqrt(pi): front 2.72 mm at 4 s, where a wall held at the
+/// block's 900 K would give 5.85 mm. Measured: the largest deviation 0.58 spacings at
+/// smoke and 0.65 at coarse, the end error 0.10 and 0.08; the SPH temperature front ends
+/// within 0.016 and 0.003 of Neumann's. At half the rate the deviation is 1.02 spacings.
+#[test]
+fn crust_on_frozen_material_follows_neumann_on_a_half_space() {
+    let case = Path::new("cases/verification/crust_on_frozen.toml");
+    for level in ["smoke", "coarse"] {
+        let (_, m) = run_level(case, level, &format!("frozen-{level}"));
+        let exact = m["stefan_front_exact"].as_f64().unwrap();
+        assert!((exact - 2.7219e-3).abs() < 1e-6, "{level}: Neumann {exact}");
+        let dev = m["crust_front_deviation"].as_f64().unwrap();
+        assert!(dev <= 0.75, "{level}: crust_front_deviation {dev}");
+        let end = m["crust_front_error_end"].as_f64().unwrap();
+        assert!(end < 0.15, "{level}: crust_front_error_end {end}");
+        let sph = m["stefan_front_error_end"].as_f64().unwrap();
+        assert!(sph < 0.03, "{level}: stefan_front_error_end {sph}");
+        assert!(m["enthalpy_balance_error"].as_f64().unwrap() < 1e-10);
+    }
+    let slow = with_crust_factor(case, 0.5, "frozen-slow");
+    let (_, m) = run_level(&slow, "smoke", "frozen-slow");
     let dev = m["crust_front_deviation"].as_f64().unwrap();
-    assert!(dev > 1.0, "a doubled front constant passes: {dev}");
+    assert!(dev > 0.9, "a halved front constant passes: {dev}");
 }
 
 /// A film sliding over a wall that grips it (contact freezing) and over a frozen layer of

@@ -101,6 +101,12 @@ fn layers(solver: &Solver, z0: f64, s: f64) -> Vec<(f64, f64)> {
 /// front is at s(t) = 2 lambda sqrt(alpha_s t), where lambda e^(lambda^2) erf(lambda) =
 /// St / sqrt(pi), St = c_s (T_m - T_w) / L. T_m is the middle of the mushy range, where
 /// the front is read off the layer-averaged temperature profile.
+///
+/// Without a wall the melt lies on a half-space of its own frozen material at T_s (a
+/// droplet on an earlier splat): the crust and the old solid are one medium, T = T_s +
+/// (T_m - T_s) (1 + erf(z / (2 sqrt(alpha t)))) / (1 + erf(lambda)) below the front, and the
+/// Stefan condition gives lambda e^(lambda^2) (1 + erf(lambda)) = St / sqrt(pi), St =
+/// c_s (T_m - T_s) / L: the front grows about half as fast as on a wall held at T_s.
 #[derive(Clone, Debug)]
 pub struct Stefan {
     /// Wall surface z \[m\].
@@ -132,7 +138,8 @@ fn erf(x: f64) -> f64 {
 }
 
 impl Stefan {
-    /// The set-up of a `stefan` case: `materials[0]` from a material file, `walls[0]` held.
+    /// The set-up of a `stefan` case: `materials[0]` from a material file, and `walls[0]`
+    /// held, or without walls `fluid[0]`, the frozen material below the surface.
     pub fn of(case: &Case) -> Option<Self> {
         let Some(Analysis::Stefan { surface_z }) = case.analysis else {
             return None;
@@ -141,13 +148,19 @@ impl Stefan {
         let file = m.loaded.as_ref()?;
         let mushy = m.mushy_range.unwrap_or(file.mushy_range);
         let t_front = file.liquidus - 0.5 * mushy;
-        let tw = case.walls[0].temperature()?;
+        let (tw, half_space) = match case.walls.first() {
+            Some(w) => (w.temperature()?, false),
+            None => (case.fluid.first()?.temperature(), true),
+        };
         let h = crate::material::heat_material(m)?;
         let c = h.enthalpy.slope(tw);
         let alpha = h.conductivity.eval(tw) / (m.density * c);
         let st = c * (t_front - tw) / file.latent_heat;
-        // lambda e^(lambda^2) erf(lambda) is increasing: bisection.
-        let f = |l: f64| l * (l * l).exp() * erf(l) - st / std::f64::consts::PI.sqrt();
+        // lambda e^(lambda^2) erf(lambda), or (1 + erf(lambda)), is increasing: bisection.
+        let f = |l: f64| {
+            let e = if half_space { 1.0 + erf(l) } else { erf(l) };
+            l * (l * l).exp() * e - st / std::f64::consts::PI.sqrt()
+        };
         let (mut lo, mut hi) = (0.0, 3.0);
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
@@ -171,12 +184,13 @@ impl Stefan {
         2.0 * self.lambda * (self.alpha * t).sqrt()
     }
 
-    /// The frozen thickness: the rest volume of the rigid particles over the area of the
-    /// first fluid body's footprint \[m\] (periodic in x and y: the slab covers it).
+    /// The frozen thickness: the rest volume of the rigid particles above the surface over
+    /// the area of the first fluid body's footprint \[m\] (periodic in x and y: the slab
+    /// covers it).
     pub fn crust(&self, solver: &Solver, area: f64) -> f64 {
         let p = &solver.particles;
         let v: f64 = (0..p.len())
-            .filter(|&i| p.phase[i] == Phase::Rigid)
+            .filter(|&i| p.phase[i] == Phase::Rigid && p.x[i].z > self.surface)
             .map(|i| p.rest_volume[i])
             .sum();
         v / area

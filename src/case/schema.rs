@@ -768,7 +768,9 @@ pub enum Analysis {
     },
     /// One-phase Stefan problem: `materials[0]` (from a material file) at its liquidus
     /// frozen from `walls[0]`, held below it, at z = `surface_z`; the front against
-    /// Neumann's solution.
+    /// Neumann's solution. Without walls, `fluid[0]` is a block of the frozen material
+    /// below `surface_z` and `fluid[1]` the melt above it (Neumann's solution on a
+    /// half-space of the melt's own solid).
     Stefan {
         /// z of the held wall's surface in m. Required; finite.
         surface_z: f64,

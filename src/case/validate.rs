@@ -739,11 +739,23 @@ fn analysis(case: &Case) -> V {
             )?;
         }
         let held = case.walls.first().and_then(|w| w.temperature());
-        if held.is_none() || case.materials[0].file.is_none() {
+        // Without walls: fluid[0] is the frozen material below the surface, fluid[1] the
+        // melt above it, both of materials[0].
+        let frozen = case.walls.is_empty()
+            && case.fluid.len() == 2
+            && case
+                .fluid
+                .iter()
+                .all(|b| b.material() == case.materials[0].name)
+            && matches!(case.fluid[0], FluidBody::Block { max, .. } if max[2] <= surface_z)
+            && matches!(case.fluid[1], FluidBody::Block { min, .. } if min[2] >= surface_z)
+            && case.fluid[0].temperature() < case.fluid[1].temperature();
+        if (held.is_none() && !frozen) || case.materials[0].file.is_none() {
             bad(
                 "analysis.kind",
-                "a stefan analysis needs walls[0] with a temperature and materials[0] from \
-                 a material file (liquidus, latent heat)",
+                "a stefan analysis needs materials[0] from a material file (liquidus, latent \
+                 heat) and walls[0] with a temperature, or no walls and two blocks of \
+                 materials[0]: fluid[0] colder, below analysis.surface_z, fluid[1] above it",
             )?;
         }
     }

@@ -288,6 +288,21 @@ impl Stage for Brookshaw1985 {
                 };
             });
         }
+        // Contact freezing reads the solids as they were when this step's contact began,
+        // before its conduction warms them (a half-space at its undisturbed temperature).
+        self.pinned.clear();
+        if let Some(f) = &mut self.freezing {
+            let solids = Solids {
+                wall_temperature: walls,
+                wall: bwall,
+                volume: bvol,
+                x: bx,
+                substrate: sub.as_deref(),
+            };
+            let spacing = 0.5 * ctx.kernel.support_radius();
+            let now = ctx.time + ctx.dt;
+            f.advance(p, nb, mats, &solids, domain, spacing, now, &mut self.pinned);
+        }
         let mut remaining = ctx.dt;
         let mut substeps = 0u32;
         let mut step_wall_heat = 0.0;
@@ -515,19 +530,6 @@ impl Stage for Brookshaw1985 {
             }
         }
         self.substeps = substeps;
-        self.pinned.clear();
-        if let Some(f) = &mut self.freezing {
-            let solids = Solids {
-                wall_temperature: walls,
-                wall: bwall,
-                volume: bvol,
-                x: bx,
-                substrate: sub.as_deref(),
-            };
-            let spacing = 0.5 * ctx.kernel.support_radius();
-            let now = ctx.time + ctx.dt;
-            f.advance(p, nb, mats, &solids, domain, spacing, now, &mut self.pinned);
-        }
         self.frozen = match &self.solidus {
             Some(solidus) => self.contacts.rigidify(p, nb, solidus, &self.pinned),
             None => 0,

@@ -237,6 +237,10 @@ impl ContactFreezing {
                 return;
             };
             let ts = range.solidus;
+            if pr.temperature[i] < ts {
+                // Frozen already: rigid at this step's end, not a melt that touches.
+                return;
+            }
             let xi = pr.x[i];
             // The nearest colder solid (distance, which) and whether a colder wall or
             // substrate particle is within touch.
@@ -275,12 +279,26 @@ impl ContactFreezing {
             let (js, _) = nb.fluid.of(i);
             for &j in js {
                 let j = j as usize;
-                if pr.phase[j] != Phase::Rigid {
+                // Frozen material: rigid, or fluid below its solidus (rigid from this step's
+                // end: a body that starts frozen is frozen at the first touch).
+                let below = |j: usize| {
+                    let m = pr.material[j] as usize;
+                    this.ranges
+                        .get(m)
+                        .copied()
+                        .flatten()
+                        .is_some_and(|r| pr.temperature[j] < r.solidus)
+                };
+                let rigid = pr.phase[j] == Phase::Rigid;
+                if !(rigid || pr.phase[j] == Phase::Fluid && below(j)) {
                     continue;
                 }
                 let r = domain.delta(&xi, &pr.x[j]).norm();
                 if pr.temperature[j] < ts {
                     closer(&mut near, r, Solid::Frozen(j));
+                }
+                if !rigid {
+                    continue;
                 }
                 let jd = pr.id[j] as usize;
                 let (tw, k) = (this.time[jd], this.rate[jd]);
