@@ -320,7 +320,7 @@ fn cube_relaxes_to_a_sphere() {
 }
 
 /// A stretched droplet oscillates with Rayleigh's mode-2 period within 10 %
-/// (measured 0.0658 s against 0.0703 s: 0.063; 0.066 at the coarse level), and the
+/// (measured 0.0646 s against 0.0703 s: 0.081), and the
 /// oscillation is clean: no later excursion exceeds the initial deformation (the CSF
 /// force pumped energy in before its colour gradient was averaged: 0.108 grew to 0.31).
 #[test]
@@ -339,6 +339,21 @@ fn droplet_oscillates_with_the_rayleigh_period() {
         later < d0,
         "deformation {later} after half a period, {d0} at the start"
     );
+}
+
+/// Ten times less viscous (Ohnesorge number 0.003), the droplet keeps all but 2 % of its
+/// particles: 85 of 4,192 leave, period error 0.065 (with the per-particle curvature
+/// unaveraged, 511 left). Losing none is the goal (docs/physics.md, Known limitations).
+#[test]
+fn light_droplet_keeps_most_of_its_particles() {
+    let (_, m) = run_smoke(
+        "cases/variants/oscillating_droplet_oh0003.toml",
+        "osc-light",
+    );
+    let lost = m["escaped_particles"].as_f64().unwrap();
+    assert!(lost < 0.03 * 4192.0, "{lost} particles left");
+    let e = m["oscillation_period_error"].as_f64().unwrap();
+    assert!(e < 0.1, "oscillation_period_error {e}");
 }
 
 /// The same droplet unstretched stays at rest: over the second half of the run
@@ -370,12 +385,12 @@ fn droplet_at_rest_stays_at_rest() {
 }
 
 /// The Taylor-Culick sheet (4 mm thick, four spacings at smoke): the analysis measures
-/// what it says. The half length starts at the block's, Culick's speed is
+/// what it says (the half length starts at the block's, Culick's speed is
 /// sqrt(2 sigma / (rho h)) of the case, the reported speed is the least-squares fall of the
-/// half length over the run's second half (recomputed here from `series.csv`), and the
-/// sheet retracts. Whether the speed meets Culick's is the report's verdict (at smoke the
-/// edge runs at 0.68 m/s, 4 % slow, from 5 to 14 ms, then the rim tears off; see
-/// docs/physics.md, Known limitations).
+/// half length over the run's second half, recomputed here from `series.csv`), and the
+/// sheet meets its criteria: measured 0.766 m/s against 0.707 (error 0.084), the largest
+/// part 0.988 of the sheet (with the per-particle curvature unaveraged: 0.96 m/s while the
+/// torn rim jumps about, 0.79).
 #[test]
 fn sheet_retraction_reports_the_edge_speed_against_culick() {
     let (out, m) = run_smoke("cases/verification/sheet_retraction.toml", "sheet");
@@ -399,8 +414,9 @@ fn sheet_retraction_reports_the_edge_speed_against_culick() {
     );
     let e = m["retraction_speed_error"].as_f64().unwrap();
     assert!((e - (speed / culick - 1.0).abs()).abs() < 1e-12);
+    assert!(e < 0.1, "retraction_speed_error {e}");
     let whole = m["sheet_largest_fraction"].as_f64().unwrap();
-    assert!(whole > 0.0 && whole <= 1.0 + 1e-12, "{whole}");
+    assert!(whole > 0.95 && whole <= 1.0 + 1e-12, "{whole}");
     assert!(l.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) < 0.06 - 0.005);
 }
 

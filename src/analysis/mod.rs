@@ -306,16 +306,37 @@ pub fn deformation(solver: &Solver) -> f64 {
 /// Turning points of a sampled oscillation, with hysteresis: a maximum (minimum) is recorded
 /// once the signal has fallen (risen) by more than `threshold` below (above) it, so noise
 /// smaller than the threshold makes no turning points. The first sample starts a maximum
-/// (minimum) if it is positive (negative). The period is the time from the first to the
-/// third turning point: one full oscillation, before damping brings the amplitude down to
-/// the noise.
+/// (minimum) if it is positive (negative). Each turning point is the vertex of the parabola
+/// through the extreme sample and its two neighbours (the first sample keeps its time): at
+/// 14 samples a period the raw sample times are off by up to 3.6 % of it. The period is the
+/// time from the first to the third turning point: one full oscillation, before damping
+/// brings the amplitude down to the noise.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct TurningPoints {
     threshold: f64,
     /// Current running extreme (time, value) and whether it is a maximum.
     current: Option<(f64, f64, bool)>,
+    /// The sample before the current extreme, and the one after it.
+    #[serde(default)]
+    around: [Option<(f64, f64)>; 2],
+    /// The last sample.
+    #[serde(default)]
+    last: Option<(f64, f64)>,
     /// Times of the turning points \[s\].
     pub times: Vec<f64>,
+}
+
+/// The vertex time of the parabola through three samples (t0 < t1 < t2), or t1 where they
+/// are collinear or the vertex falls outside [t0, t2].
+fn vertex(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
+    let (d1, d2) = ((b.1 - a.1) / (b.0 - a.0), (c.1 - b.1) / (c.0 - b.0));
+    let curv = (d2 - d1) / (c.0 - a.0);
+    if curv == 0.0 || !curv.is_finite() {
+        return b.0;
+    }
+    // y' = d1 + curv (2 t - a.0 - b.0) = 0.
+    let t = 0.5 * (a.0 + b.0) - d1 / (2.0 * curv);
+    if (a.0..=c.0).contains(&t) { t } else { b.0 }
 }
 
 impl TurningPoints {
@@ -324,6 +345,8 @@ impl TurningPoints {
         Self {
             threshold,
             current: None,
+            around: [None, None],
+            last: None,
             times: Vec::new(),
         }
     }
@@ -336,14 +359,26 @@ impl TurningPoints {
                 let beyond = if is_max { y > ye } else { y < ye };
                 if beyond {
                     self.current = Some((t, y, is_max));
-                } else if (y - ye).abs() > self.threshold {
-                    if te > self.times.last().copied().unwrap_or(f64::NEG_INFINITY) {
-                        self.times.push(te);
+                    self.around = [self.last, None];
+                } else {
+                    if self.around[1].is_none() && self.last == Some((te, ye)) {
+                        self.around[1] = Some((t, y));
                     }
-                    self.current = Some((t, y, !is_max));
+                    if (y - ye).abs() > self.threshold {
+                        let at = match self.around {
+                            [Some(a), Some(c)] => vertex(a, (te, ye), c),
+                            _ => te,
+                        };
+                        if at > self.times.last().copied().unwrap_or(f64::NEG_INFINITY) {
+                            self.times.push(at);
+                        }
+                        self.current = Some((t, y, !is_max));
+                        self.around = [self.last, None];
+                    }
                 }
             }
         }
+        self.last = Some((t, y));
     }
 
     /// The period \[s\], if at least three turning points were seen.
@@ -425,4 +460,35 @@ pub fn interface_temperature(solver: &Solver, case: &Case) -> f64 {
         .filter(|&k| sub.conducts(k) && depth(&bx[k]) < s)
         .map(|k| sub.temperature[k])
         .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TurningPoints;
+
+    /// A cosine sampled 14 times a period: the parabola vertices give the period to 0.5 %,
+    /// where the raw sample times are up to 3.6 % off, at several phases of the sampling.
+    #[test]
+    fn turning_points_find_the_period_between_samples() {
+        let period = 0.0702;
+        for dt in [0.0047, 0.0051, 0.0055] {
+            let mut tp = TurningPoints::new(0.01);
+            for k in 0..40 {
+                let t = k as f64 * dt;
+                let y = 0.1 * (2.0 * std::f64::consts::PI * t / period).cos();
+                tp.add(t, y);
+            }
+            let p = tp.period().unwrap();
+            assert!(
+                (p / period - 1.0).abs() < 0.005,
+                "dt {dt}: {p} against {period}"
+            );
+        }
+        // Three turning points at least; fewer give none.
+        let mut short = TurningPoints::new(0.01);
+        for k in 0..5 {
+            short.add(k as f64 * 0.005, (k as f64).cos());
+        }
+        assert_eq!(short.period(), None);
+    }
 }

@@ -11,16 +11,44 @@ use crate::case::{Case, FluidBody};
 use splat_solver::pipeline::Solver;
 use splat_solver::state::Phase;
 
-/// Half the x extent of the fluid particles, to their outer surfaces \[m\] (0 without fluid).
+/// Half the x extent of the sheet, the largest connected part of the fluid (particles
+/// within one support radius of each other), to its particles' outer surfaces \[m\] (0
+/// without fluid): drops shed from the rim do not move its edge.
 pub fn half_length(solver: &Solver) -> f64 {
     let p = &solver.particles;
     let r = solver.params().particle_radius;
-    let (lo, hi) = (0..p.len())
-        .filter(|&i| p.phase[i] == Phase::Fluid)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
+    let (fluid, labels, largest) = largest_part(solver);
+    let (lo, hi) = fluid
+        .iter()
+        .zip(&labels)
+        .filter(|(_, l)| Some(**l) == largest)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (&i, _)| {
             (lo.min(p.x[i].x), hi.max(p.x[i].x))
         });
     if lo > hi { 0.0 } else { 0.5 * (hi - lo) + r }
+}
+
+/// The fluid particles, their part labels, and the label of the part with the most mass.
+fn largest_part(solver: &Solver) -> (Vec<usize>, Vec<usize>, Option<usize>) {
+    let p = &solver.particles;
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Fluid)
+        .collect();
+    let x: Vec<_> = fluid.iter().map(|&i| p.x[i]).collect();
+    let labels = crate::metrics::splat::clusters(&x, solver.kernel().support_radius());
+    let mut mass: BTreeMap<usize, f64> = BTreeMap::new();
+    for (k, &i) in fluid.iter().enumerate() {
+        *mass.entry(labels[k]).or_default() += p.mass[i];
+    }
+    // The first of equal masses (BTreeMap order: deterministic).
+    let largest = mass
+        .iter()
+        .fold(None, |best: Option<(usize, f64)>, (&l, &m)| match best {
+            Some((_, bm)) if bm >= m => best,
+            _ => Some((l, m)),
+        })
+        .map(|(l, _)| l);
+    (fluid, labels, largest)
 }
 
 /// Culick's speed sqrt(2 sigma / (rho h)) for the case's sheet \[m/s\] (`fluid[0]`, a block
@@ -71,20 +99,16 @@ pub fn sheet_retraction(
         }
     }
     let p = &solver.particles;
-    let fluid: Vec<usize> = (0..p.len())
-        .filter(|&i| p.phase[i] == Phase::Fluid)
-        .collect();
-    let x: Vec<_> = fluid.iter().map(|&i| p.x[i]).collect();
-    let link = solver.kernel().support_radius();
-    let labels = crate::metrics::splat::clusters(&x, link);
-    let mut mass: BTreeMap<usize, f64> = BTreeMap::new();
-    for (k, &i) in fluid.iter().enumerate() {
-        *mass.entry(labels[k]).or_default() += p.mass[i];
+    let (fluid, labels, largest) = largest_part(solver);
+    let (mut total, mut part) = (0.0, 0.0);
+    for (&i, &l) in fluid.iter().zip(&labels) {
+        total += p.mass[i];
+        if Some(l) == largest {
+            part += p.mass[i];
+        }
     }
-    let total: f64 = mass.values().sum();
-    let largest = mass.values().copied().fold(0.0, f64::max);
     if total > 0.0 {
-        metrics.insert("sheet_largest_fraction".into(), largest / total);
+        metrics.insert("sheet_largest_fraction".into(), part / total);
     }
 }
 

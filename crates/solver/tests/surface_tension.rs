@@ -27,26 +27,8 @@ fn flat_surface_delta_of_the_cubic_spline() {
 
 #[test]
 fn capillary_force_on_a_sphere_points_inwards_with_no_net_force() {
-    let (r, radius, sigma, rho) = (0.0005, 0.01, 1.0, 1000.0);
-    let s = 2.0 * r;
-    let mut p = ParticleSet::default();
-    for x in sampling::sphere(Vec3::zeros(), 2.0 * radius, s) {
-        p.push_fluid(x, Vec3::zeros(), s * s * s, rho, 0);
-    }
-    let domain = Domain {
-        min: Vec3::repeat(-0.02),
-        max: Vec3::repeat(0.02),
-        periodic: [false; 3],
-    };
-    let solver = Solver::new(
-        common::params(r, Vec3::zeros()),
-        domain,
-        p,
-        WallParticles::default(),
-    )
-    .unwrap();
-    let mut csf = Brackbill1992::new(vec![sigma], vec![rho], solver.kernel());
-    let (accel, _) = common::apply_stage(&solver, &mut csf, 1e-4);
+    let (radius, sigma, s) = (0.01, 1.0, 0.001);
+    let (solver, accel) = lattice_sphere_csf(radius, sigma, s);
     let p = &solver.particles;
     let (mut upper, mut total, mut outward) = (0.0, 0.0, 0.0);
     let mut net = Vec3::zeros();
@@ -179,4 +161,52 @@ fn flat_films_of_any_thickness_feel_no_capillary_force() {
             "{layers} layers: |a| up to {worst:e} m/s^2"
         );
     }
+}
+
+/// The curvature CSF applies is averaged over the surface: on the lattice sphere (R = 10
+/// spacings) the inward force per unit mass of the 680 outer-layer particles scatters by
+/// 0.34 of its mean, 394 m/s^2 (0.41 of 416 m/s^2 with the raw per-particle curvature).
+#[test]
+fn capillary_force_on_a_lattice_sphere_is_smooth_along_the_surface() {
+    let (radius, sigma, s) = (0.01, 1.0, 0.001);
+    let (solver, accel) = lattice_sphere_csf(radius, sigma, s);
+    let p = &solver.particles;
+    let outer = p.x.iter().map(|x| x.norm()).fold(0.0, f64::max);
+    let inward: Vec<f64> = (0..p.len())
+        .filter(|&i| p.x[i].norm() > outer - 0.5 * s)
+        .map(|i| -accel[i].dot(&p.x[i].normalize()))
+        .collect();
+    let n = inward.len() as f64;
+    let mean = inward.iter().sum::<f64>() / n;
+    let sd = (inward.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / n).sqrt();
+    eprintln!(
+        "{} outer particles: inward {mean:.4} m/s^2, sd {sd:.4}",
+        inward.len()
+    );
+    assert!(mean > 0.0 && sd < 0.37 * mean, "mean {mean}, sd {sd}");
+}
+
+/// A lattice sphere of radius `radius` and spacing `s` (water density) and the CSF
+/// acceleration of each particle for surface tension `sigma`.
+fn lattice_sphere_csf(radius: f64, sigma: f64, s: f64) -> (Solver, Vec<Vec3>) {
+    let rho = 1000.0;
+    let mut p = ParticleSet::default();
+    for x in sampling::sphere(Vec3::zeros(), 2.0 * radius, s) {
+        p.push_fluid(x, Vec3::zeros(), s * s * s, rho, 0);
+    }
+    let domain = Domain {
+        min: Vec3::repeat(-2.0 * radius),
+        max: Vec3::repeat(2.0 * radius),
+        periodic: [false; 3],
+    };
+    let solver = Solver::new(
+        common::params(0.5 * s, Vec3::zeros()),
+        domain,
+        p,
+        WallParticles::default(),
+    )
+    .unwrap();
+    let mut csf = Brackbill1992::new(vec![sigma], vec![rho], solver.kernel());
+    let (accel, _) = common::apply_stage(&solver, &mut csf, 1e-4);
+    (solver, accel)
 }

@@ -20,7 +20,13 @@
 //! divergence renormalised by the moment matrix's part tangential to the surface, so that
 //! it is exact for the normal field of a sphere, x / |x|, whether the neighbours lie in one
 //! shell or fill the support (normalising by tr M / 3 instead reads 3 / R on a shell of
-//! surface neighbours, 1.5 times the curvature). The acceleration is a_i = sigma kappa_i
+//! surface neighbours, 1.5 times the curvature). The curvature the force uses is its average
+//! over the same side's surface neighbours weighted by the interface's delta,
+//! kappa_i' = sum_j kappa_j |m_j| V_j W_ij / sum_j |m_j| V_j W_ij (self included; splat's
+//! choice: the raw estimate's particle-scale noise kicks surface particles at random, which
+//! at an Ohnesorge number of 0.003 heated a mode-2 droplet until 511 of its 4,192 particles
+//! left; weighting by |m_j| keeps the few-neighbour particles' large estimates, which carry
+//! little force, out of their neighbours'). The acceleration is a_i = sigma kappa_i'
 //! m_i / (rho_i delta_1), pointing into the fluid for kappa > 0. With the fluid alone
 //! carrying the colour, only the fluid half of the smeared interface exists: delta_1, the
 //! integral of |m| across a flat free surface of the rest lattice (computed from the
@@ -53,6 +59,8 @@ pub struct Brackbill1992 {
     /// Whether |g_i| h exceeds the surface threshold (for the smoothing); then whether the
     /// smoothed normal does, i.e. whether the particle has a unit normal.
     above: Vec<bool>,
+    /// Per particle: its raw curvature (NaN: none), then the smoothed one.
+    kappa: Vec<f64>,
 }
 
 /// Integral of |m| across a flat free surface of the lattice of spacing h / 2 [-]: the sum
@@ -109,6 +117,7 @@ impl Brackbill1992 {
             density,
             delta_1: flat_surface_delta(kernel),
             above: Vec::new(),
+            kappa: Vec::new(),
         }
     }
 }
@@ -123,7 +132,7 @@ impl Stage for Brackbill1992 {
     }
 
     fn heap_bytes(&self) -> usize {
-        crate::buffer::bytes(&self.above)
+        crate::buffer::bytes(&self.above) + crate::buffer::bytes(&self.kappa)
     }
 
     fn max_time_step(&self, spacing: f64) -> Option<f64> {
@@ -187,7 +196,9 @@ impl Stage for Brackbill1992 {
         let unit = |i: usize| -> Option<Vec3> { has[i].then(|| units[i]) };
         let sigma = &self.sigma;
         let delta_1 = self.delta_1;
-        par::for_each(ctx.accel, |i, a| {
+        crate::buffer::resize_exact(&mut self.kappa, p.live(), f64::NAN);
+        par::for_each(&mut self.kappa, |i, kap| {
+            *kap = f64::NAN;
             let s = sigma.get(p.material[i] as usize).copied().unwrap_or(0.0);
             let Some(mi) = unit(i) else { return };
             if s == 0.0 {
@@ -218,7 +229,28 @@ impl Stage for Brackbill1992 {
             // div(mh) of the inward normal; the curvature of the surface is its negative
             // for the outward normal: kappa = div(n_out) = -div(mh). Bounded by the
             // curvature of a sphere of radius h / 4.
-            let kappa = (-2.0 * div / tangential).clamp(-4.0 / h, 4.0 / h);
+            *kap = (-2.0 * div / tangential).clamp(-4.0 / h, 4.0 / h);
+        });
+        let raw_kappa = &self.kappa;
+        par::for_each(ctx.accel, |i, a| {
+            let s = sigma.get(p.material[i] as usize).copied().unwrap_or(0.0);
+            let Some(mi) = unit(i) else { return };
+            if s == 0.0 || raw_kappa[i].is_nan() {
+                return;
+            }
+            // The curvature's Shepard average over i's side of the surface.
+            let w0 = p.rest_volume[i] * k.w(0.0) * m[i].norm();
+            let (mut acc, mut wsum) = (raw_kappa[i] * w0, w0);
+            nb.fluid.each_kernel(i, &p.x, d, k, |j, wij| {
+                let kj = raw_kappa[j];
+                if kj.is_nan() || unit(j).is_none_or(|mj| mj.dot(&mi) <= 0.0) {
+                    return;
+                }
+                let w = p.rest_volume[j] * wij * m[j].norm();
+                acc += kj * w;
+                wsum += w;
+            });
+            let kappa = acc / wsum;
             *a += m[i] * (s * kappa / (p.density[i] * delta_1));
         });
         ctx.scratch.give(smoothed);
