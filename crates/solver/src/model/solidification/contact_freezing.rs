@@ -277,18 +277,18 @@ impl ContactFreezing {
             let mut record = None;
             let batch = this.batch[pr.id[i] as usize];
             let (js, _) = nb.fluid.of(i);
+            // Frozen material: rigid, or fluid below its solidus (rigid from this step's
+            // end: a body that starts frozen is frozen at the first touch).
+            let below = |j: usize| {
+                let m = pr.material[j] as usize;
+                this.ranges
+                    .get(m)
+                    .copied()
+                    .flatten()
+                    .is_some_and(|r| pr.temperature[j] < r.solidus)
+            };
             for &j in js {
                 let j = j as usize;
-                // Frozen material: rigid, or fluid below its solidus (rigid from this step's
-                // end: a body that starts frozen is frozen at the first touch).
-                let below = |j: usize| {
-                    let m = pr.material[j] as usize;
-                    this.ranges
-                        .get(m)
-                        .copied()
-                        .flatten()
-                        .is_some_and(|r| pr.temperature[j] < r.solidus)
-                };
                 let rigid = pr.phase[j] == Phase::Rigid;
                 if !(rigid || pr.phase[j] == Phase::Fluid && below(j)) {
                     continue;
