@@ -471,21 +471,22 @@ fn droplet_at_rest_stays_at_rest() {
 
 /// The Taylor-Culick sheet (4 mm thick, eight spacings at smoke): the analysis measures
 /// what it says. The half length starts at the block's; Culick's speed is
-/// sqrt(2 sigma / (rho h)) of the case; the reported speed is the least-squares fall of the
-/// half length over the run's second half, the pull that of the half's momentum over
-/// 2 sigma per unit width, both recomputed here from `series.csv`. Measured: edge 0.686 m/s
-/// against 0.707 (error 0.030; the edge trails the rim's centre by the growing rim's
-/// radius), pull 1.32 of 2 sigma, largest part 0.997. The pull's bound here catches a
-/// factor of two; the report holds it to 10 % (FAIL at this level).
+/// sqrt(2 sigma / (rho h)) of the case; the edge speed is the least-squares fall of the
+/// half length L over the run's second half, the rim speed that of the rim's centre
+/// L - sqrt(h (L(0) - L) / pi), the pull that of the half's momentum over 2 sigma per unit
+/// width, all recomputed here from `series.csv`. Measured: rim 1.131 of Culick's speed,
+/// edge 0.970 (it trails the centre by the growing rim's radius), pull 1.32 of 2 sigma,
+/// largest part 0.997: the rim speed and the pull agree (1.131^2 = 1.28) that the rim is
+/// pulled too hard. The bounds here catch a factor of two; the report holds both to 10 %
+/// (FAIL at this level).
 #[test]
-fn sheet_retraction_reports_the_edge_speed_and_pull_against_culick() {
+fn sheet_retraction_reports_the_rim_speed_and_pull_against_culick() {
     let (out, m) = run_smoke("cases/verification/sheet_retraction.toml", "sheet");
     let l = series(&out, "half_length");
     assert!((l[0].1 - 0.06).abs() < 1e-12, "starts at {}", l[0].1);
     let culick = m["retraction_speed_culick"].as_f64().unwrap();
     assert!((culick - (2.0f64 / (1000.0 * 0.004)).sqrt()).abs() < 1e-12);
-    let fall = |col: &str| {
-        let c = series(&out, col);
+    let fall = |c: &[(f64, f64)]| {
         let late: Vec<&(f64, f64)> = c
             .iter()
             .filter(|(t, y)| *t >= 0.015 - 1e-12 && y.is_finite())
@@ -499,20 +500,32 @@ fn sheet_retraction_reports_the_edge_speed_and_pull_against_culick() {
         let sxx: f64 = late.iter().map(|p| (p.0 - mt).powi(2)).sum();
         -sxy / sxx
     };
-    let speed = m["retraction_speed"].as_f64().unwrap();
-    assert!(
-        (speed - fall("half_length")).abs() < 1e-9 * culick,
-        "{speed}"
-    );
+    let edge = m["retraction_speed"].as_f64().unwrap();
+    assert!((edge - fall(&l)).abs() < 1e-9 * culick, "{edge}");
+    let centre: Vec<(f64, f64)> = l
+        .iter()
+        .map(|&(t, x)| {
+            (
+                t,
+                x - (0.004 * (0.06 - x).max(0.0) / std::f64::consts::PI).sqrt(),
+            )
+        })
+        .collect();
+    let rim = m["rim_speed"].as_f64().unwrap();
+    assert!((rim - fall(&centre)).abs() < 1e-9 * culick, "{rim}");
+    assert!(edge < rim, "the edge {edge} trails the rim {rim}");
     let pull = m["rim_pull"].as_f64().unwrap();
+    let momentum = series(&out, "half_momentum");
     assert!(
-        (pull - fall("half_momentum") / (2.0 * 1.0 * 0.008)).abs() < 1e-9,
+        (pull - fall(&momentum) / (2.0 * 1.0 * 0.008)).abs() < 1e-9,
         "{pull}"
     );
-    let e = m["retraction_speed_error"].as_f64().unwrap();
-    assert!((e - (speed / culick - 1.0).abs()).abs() < 1e-12);
-    assert!(e < 0.1, "retraction_speed_error {e}");
+    let e = m["rim_speed_error"].as_f64().unwrap();
+    assert!((e - (rim / culick - 1.0).abs()).abs() < 1e-12);
+    assert!(e < 0.25, "rim_speed_error {e}");
     assert!((pull - 1.0).abs() < 0.4, "rim pull {pull}");
+    let agree = (rim / culick).powi(2) / pull;
+    assert!((agree - 1.0).abs() < 0.1, "rim {rim}, pull {pull}");
     assert!((m["rim_pull_error"].as_f64().unwrap() - (pull - 1.0).abs()).abs() < 1e-12);
     let whole = m["sheet_largest_fraction"].as_f64().unwrap();
     assert!(whole > 0.95 && whole <= 1.0 + 1e-12, "{whole}");

@@ -116,9 +116,28 @@ pub fn slope_from(samples: &[(f64, f64)], from: f64) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
+/// The speed of the rim's centre \[m/s\] over the samples at t >= `from`, from the edge
+/// series (t, half length L) of a sheet `thickness` h thick: the rim holds the film it has
+/// swept, h (L(0) - L) per unit width, in a circle of radius r = sqrt(h (L(0) - L) / pi),
+/// and its centre lies r inside the edge, so it runs at the fall of L - r (Culick's
+/// picture). The edge alone trails it by dr/dt, 8 to 14 % of Culick's speed in the
+/// verification sheets. None below two samples.
+pub fn rim_speed(edge: &[(f64, f64)], thickness: f64, from: f64) -> Option<f64> {
+    let l0 = edge.first()?.1;
+    let centre: Vec<(f64, f64)> = edge
+        .iter()
+        .map(|&(t, l)| {
+            let swept = (l0 - l).max(0.0);
+            (t, l - (thickness * swept / std::f64::consts::PI).sqrt())
+        })
+        .collect();
+    slope_from(&centre, from).map(|s| -s)
+}
+
 /// The end-of-run metrics, each from the run's second half: `retraction_speed`, the half
 /// length's fall per second, `retraction_speed_culick`, `retraction_speed_error`
-/// (relative); `rim_pull`, the half's momentum loss per second per unit width over 2 sigma
+/// (relative); `rim_speed` ([`rim_speed`]) and `rim_speed_error` (relative to Culick's);
+/// `rim_pull`, the half's momentum loss per second per unit width over 2 sigma
 /// ([`Sheet::half_momentum`]), and `rim_pull_error` = |rim_pull - 1|; and
 /// `sheet_largest_fraction`, the mass share of the largest part of the fluid whose
 /// particles lie within one support radius of each other. `edge` and `momentum` are the
@@ -140,6 +159,13 @@ pub fn sheet_retraction(
         metrics.insert("retraction_speed".into(), s);
         if let Some(v) = culick {
             metrics.insert("retraction_speed_error".into(), (s / v - 1.0).abs());
+        }
+    }
+    let rim = Sheet::of(case).and_then(|sheet| rim_speed(edge, sheet.thickness, from));
+    if let Some(s) = rim {
+        metrics.insert("rim_speed".into(), s);
+        if let Some(v) = culick {
+            metrics.insert("rim_speed_error".into(), (s / v - 1.0).abs());
         }
     }
     let sigma = case.materials.first().map(|m| m.surface_tension);
@@ -179,5 +205,26 @@ mod tests {
             .collect();
         assert!((slope_from(&s, 0.5).unwrap() + 2.0).abs() < 1e-12);
         assert_eq!(slope_from(&s[..1], 0.0), None);
+    }
+
+    /// A rim whose centre runs at v, its edge r = sqrt(h v t / pi) ahead of it: the rim
+    /// speed reads v, where the edge's own fall is slower by dr/dt.
+    #[test]
+    fn rim_speed_adds_the_growing_radius_to_the_edge() {
+        let (v, h, l0) = (0.7, 0.004, 0.06);
+        let s: Vec<(f64, f64)> = (0..31)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                // L - r = l0 - v t with r = a u, u^2 = l0 - L, a = sqrt(h / pi):
+                // u^2 + a u - v t = 0.
+                let a = (h / std::f64::consts::PI).sqrt();
+                let u = 0.5 * (-a + (a * a + 4.0 * v * t).sqrt());
+                (t, l0 - u * u)
+            })
+            .collect();
+        let rim = rim_speed(&s, h, 0.015).unwrap();
+        assert!((rim / v - 1.0).abs() < 1e-6, "rim speed {rim}");
+        let edge = -slope_from(&s, 0.015).unwrap();
+        assert!(edge < 0.93 * v, "edge {edge}");
     }
 }
