@@ -342,7 +342,7 @@ fn droplet_oscillates_with_the_rayleigh_period() {
 }
 
 /// Ten times less viscous (Ohnesorge number 0.003), the droplet keeps every particle:
-/// measured 0 of 4,192 lost, period error 0.009 (the CSF lost 85, and 511 with its
+/// measured 0 of 4,192 lost, period error 0.004 (the CSF lost 85, and 511 with its
 /// per-particle curvature unaveraged).
 #[test]
 fn light_droplet_keeps_every_particle() {
@@ -392,11 +392,10 @@ fn with_keys(text: &str, keys: &[(&str, String)]) -> String {
 
 /// The mode-2 droplet from Ohnesorge number mu / sqrt(rho sigma R) = 0.003 to 0.1, at
 /// R = 10 mm and at 5 mm with the particles, the domain and the time step scaled alike:
-/// the period within 10 % of Rayleigh's, no particle lost at R = 10 mm, and at most 0.5 %
-/// at 5 mm. Measured at smoke (CSS), Oh 0.003 / 0.01 / 0.03 / 0.1: errors 0.023 / 0.023 /
-/// 0.007 / 0.034 at 10 mm, 0.033 / 0.019 / 0.006 / 0.035 at 5 mm, with 8 particles lost at
-/// 5 mm and Oh 0.003 (the least viscous droplet's noise is chaotic: its kinetic energy
-/// reaches 2 to 6 times the mode's). The CSF gave 0.032 / 0.126 / 0.083 / 0.064.
+/// the period within 10 % of Rayleigh's and no particle lost. Measured at smoke (CSS),
+/// Oh 0.003 / 0.01 / 0.03 / 0.1: errors 0.000 / 0.002 / 0.037 / 0.043 at 10 mm, 0.003 /
+/// 0.002 / 0.038 / 0.045 at 5 mm, none lost (with the pull applied along each particle's
+/// own normal, 8 left at 5 mm and Oh 0.003). The CSF gave 0.032 / 0.126 / 0.083 / 0.064.
 #[test]
 fn droplet_period_holds_from_ohnesorge_0003_to_01_at_two_radii() {
     let dir = scratch("oh-sweep");
@@ -428,10 +427,9 @@ fn droplet_period_holds_from_ohnesorge_0003_to_01_at_two_radii() {
             let n = m["fluid_particles"].as_f64().unwrap();
             eprintln!("R {radius} m, Oh {oh}: period error {e:.3}, {lost} of {n} lost");
             assert!(e < 0.1, "R {radius} m, Oh {oh}: period error {e}");
-            let bound = if f == 1.0 { 0.0 } else { 0.005 * n };
             assert!(
-                lost <= bound,
-                "R {radius} m, Oh {oh}: {lost} particles lost"
+                lost == 0.0,
+                "R {radius} m, Oh {oh}: {lost} of {n} particles lost"
             );
             if e > worst.0 {
                 worst = (e, format!("R {radius} m, Oh {oh}"));
@@ -443,7 +441,7 @@ fn droplet_period_holds_from_ohnesorge_0003_to_01_at_two_radii() {
 
 /// The same droplet unstretched stays at rest: over the second half of the run
 /// its kinetic energy averages under 5 % of the stretched droplet's mode-2 energy
-/// sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975). Measured 8.9e-8 J (the CSF: 7e-8 J); with the raw colour
+/// sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975). Measured 7.1e-8 J (the CSF: 7e-8 J); with the raw colour
 /// gradient's normals the droplet boiled at 1.5e-4 J.
 #[test]
 fn droplet_at_rest_stays_at_rest() {
@@ -474,11 +472,9 @@ fn droplet_at_rest_stays_at_rest() {
 /// sqrt(2 sigma / (rho h)) of the case; the edge speed is the least-squares fall of the
 /// half length L over the run's second half, the rim speed that of the rim's centre
 /// L - sqrt(h (L(0) - L) / pi), the pull that of the half's momentum over 2 sigma per unit
-/// width, all recomputed here from `series.csv`. Measured: rim 1.131 of Culick's speed,
-/// edge 0.970 (it trails the centre by the growing rim's radius), pull 1.32 of 2 sigma,
-/// largest part 0.997: the rim speed and the pull agree (1.131^2 = 1.28) that the rim is
-/// pulled too hard. The bounds here catch a factor of two; the report holds both to 10 %
-/// (FAIL at this level).
+/// width, all recomputed here from `series.csv`. Measured: rim 0.982 of Culick's speed,
+/// edge 0.843 (it trails the centre by the growing rim's radius), pull 0.959 of 2 sigma,
+/// largest part 0.997; the rim speed squared agrees with the pull (0.964).
 #[test]
 fn sheet_retraction_reports_the_rim_speed_and_pull_against_culick() {
     let (out, m) = run_smoke("cases/verification/sheet_retraction.toml", "sheet");
@@ -522,8 +518,8 @@ fn sheet_retraction_reports_the_rim_speed_and_pull_against_culick() {
     );
     let e = m["rim_speed_error"].as_f64().unwrap();
     assert!((e - (rim / culick - 1.0).abs()).abs() < 1e-12);
-    assert!(e < 0.25, "rim_speed_error {e}");
-    assert!((pull - 1.0).abs() < 0.4, "rim pull {pull}");
+    assert!(e < 0.1, "rim_speed_error {e}");
+    assert!((pull - 1.0).abs() < 0.1, "rim pull {pull}");
     let agree = (rim / culick).powi(2) / pull;
     assert!((agree - 1.0).abs() < 0.1, "rim {rim}, pull {pull}");
     assert!((m["rim_pull_error"].as_f64().unwrap() - (pull - 1.0).abs()).abs() < 1e-12);

@@ -72,7 +72,7 @@ fn edge_pull(stage: &mut dyn Stage, solver: &Solver, s: f64, sigma: f64) -> f64 
 
 /// The pull on the free ends of a lattice sheet (square edges, at rest) is the film's
 /// tension 2 sigma per unit width, short by what the normal projection drops at the corners:
-/// measured 0.772, 0.823 and 0.823 of 2 sigma for 4, 6 and 8 layers, 0.377 for 2 (the CSF,
+/// measured 0.811, 0.857 and 0.857 of 2 sigma for 4, 6 and 8 layers, 0.426 for 2 (the CSF,
 /// whose force follows its curvature estimate, pulls with 1.634, 1.669 and 1.670).
 #[test]
 fn sheet_edges_pull_with_the_film_tension() {
@@ -92,7 +92,7 @@ fn sheet_edges_pull_with_the_film_tension() {
 
 /// On a lattice sphere the force points inwards (the staircase's concave steps aside: 1.4 %
 /// outward at R = 20 spacings) with no net force, and the downward force on the upper half
-/// is the Laplace pressure's, 2 pi sigma R: measured 0.788 at R = 10 spacings and 0.884 at
+/// is the Laplace pressure's, 2 pi sigma R: measured 0.791 at R = 10 spacings and 0.888 at
 /// 20 (the CSF: 2.3 at 10).
 #[test]
 fn capillary_stress_on_a_sphere_points_inwards_with_no_net_force() {

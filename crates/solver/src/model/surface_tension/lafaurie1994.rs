@@ -17,15 +17,20 @@
 //! (T is tangential, g normal). splat applies its normal part only, per unit delta
 //!   pi_i = mh_i . sum_j V_j T_j . grad W_ij / |m_i|   (sigma kappa / delta_1 in the continuum;
 //! T_i . g_i is tangential, T_i mh_i = 0), averaged over i's side of the surface as the
-//! CSF's curvature ([`super::brackbill1992::same_side_average`]):
-//!   a_i = pi_i' m_i / rho0_i.
-//! That gives up the exact film tension: the rims of the Taylor-Culick verification sheets
-//! are pulled with 0.61 to 1.33 of 2 sigma (Culick's momentum balance, docs/physics.md).
-//! Both are splat's choices: for a uniform sigma the exact divergence is normal, and the
-//! tangential part of the discrete one pulls pairs under tension together (the tensile
-//! instability: Taylor-Culick sheets tore and a mode-2 droplet lost 208 of 4,192 particles
-//! with the whole vector); without the average a droplet at an Ohnesorge number of 0.003
-//! lost 213. Explicit: the capillary time-step limit of the CSF applies.
+//! CSF's curvature ([`super::brackbill1992::same_side_average`]), and applied along the same
+//! neighbours' average normal nbar_i = sum_j V_j W_ij m_j / |...|:
+//!   a_i = pi_i' |m_i| nbar_i / rho0_i.
+//! That gives up the exact film tension: by Culick's momentum balance the rims of the
+//! Taylor-Culick verification sheets are pulled with 0.55, 0.79 and 0.96 of 2 sigma at 2, 4
+//! and 8 spacings (docs/physics.md). Applied along i's own normal instead, the average pull
+//! of a rim's concave neck acts where the normal has already turned, and the 8-spacing rim
+//! was pulled with 1.32 of 2 sigma.
+//! The normal part and the average are splat's choices: for a uniform sigma the exact
+//! divergence is normal, and the tangential part of the discrete one pulls pairs under
+//! tension together (the tensile instability: Taylor-Culick sheets tore and a mode-2
+//! droplet lost 208 of 4,192 particles with the whole vector); without the average a
+//! droplet at an Ohnesorge number of 0.003 lost 213. Explicit: the capillary time-step
+//! limit of the CSF applies.
 
 use crate::Vec3;
 use crate::par;
@@ -33,8 +38,7 @@ use crate::stage::{Slot, Stage, StageContext, StageReport};
 use crate::state::Phase;
 
 use super::brackbill1992::{
-    NORMAL_THRESHOLD, capillary_time_step, flat_surface_delta, same_side_average,
-    smoothed_colour_gradient,
+    NORMAL_THRESHOLD, capillary_time_step, flat_surface_delta, smoothed_colour_gradient,
 };
 
 /// CSS with one surface tension coefficient per material [N/m].
@@ -159,15 +163,28 @@ impl Stage for Lafaurie1994 {
         });
         // Its average over i's side of the surface weighted by the delta |m_j| (as the CSF's
         // curvature: the raw value's particle-scale noise would kick surface particles at
-        // random), then a_i = pull_i' m_i / rho0_i.
+        // random), applied along the same neighbours' average normal: a_i = pull_i' |m_i|
+        // nbar_i / rho0_i. Where the normal turns (a rim's neck), the average pull along i's
+        // own normal pulled sheets 8 spacings thick with 1.32 of 2 sigma.
         let pull = &self.pull;
         par::for_each(ctx.accel, |i, a| {
             let Some(ui) = unit(i) else { return };
             if pull[i].is_nan() {
                 return;
             }
-            let avg = same_side_average(i, pull, m, &unit, ui, p, nb, d, k);
-            *a += m[i] * (avg / p.rest_density[i]);
+            let w0 = p.rest_volume[i] * k.w(0.0);
+            let (n0, mut normal) = (m[i].norm(), m[i] * w0);
+            let (mut acc, mut delta) = (pull[i] * w0 * n0, w0 * n0);
+            nb.fluid.each_kernel(i, &p.x, d, k, |j, wij| {
+                if pull[j].is_nan() || unit(j).is_none_or(|uj| uj.dot(&ui) <= 0.0) {
+                    return;
+                }
+                let (w, nj) = (p.rest_volume[j] * wij, m[j].norm());
+                acc += pull[j] * w * nj;
+                delta += w * nj;
+                normal += m[j] * w;
+            });
+            *a += normal.normalize() * (acc / delta * n0 / p.rest_density[i]);
         });
         ctx.scratch.give(normals);
         ctx.scratch.give(mbuf);
