@@ -130,7 +130,8 @@ pub fn capillary_time_step(
 
 /// The average of `values` (NaN: none) over particle i's side of the surface, weighted by
 /// the delta |m_j| V_j W_ij, self included: over the fluid neighbours j with a value and a
-/// unit normal facing i's, `ui` (`unit(j)`, the normals of m).
+/// unit normal facing i's, `ui` (`unit(j)`, the normals of m); and the same neighbours'
+/// normal sum, sum_j V_j W_ij m_j (never zero: every term faces `ui`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn same_side_average(
@@ -143,19 +144,21 @@ pub fn same_side_average(
     nb: &crate::neighbour::Neighbours,
     d: &crate::domain::Domain,
     k: &crate::kernel::Kernel,
-) -> f64 {
-    let w0 = p.rest_volume[i] * k.w(0.0) * m[i].norm();
-    let (mut acc, mut wsum) = (values[i] * w0, w0);
+) -> (f64, Vec3) {
+    let w0 = p.rest_volume[i] * k.w(0.0);
+    let n0 = m[i].norm();
+    let (mut acc, mut wsum, mut normal) = (values[i] * w0 * n0, w0 * n0, m[i] * w0);
     nb.fluid.each_kernel(i, &p.x, d, k, |j, wij| {
         let vj = values[j];
         if vj.is_nan() || unit(j).is_none_or(|uj| uj.dot(&ui) <= 0.0) {
             return;
         }
-        let w = p.rest_volume[j] * wij * m[j].norm();
-        acc += vj * w;
-        wsum += w;
+        let (w, nj) = (p.rest_volume[j] * wij, m[j].norm());
+        acc += vj * w * nj;
+        wsum += w * nj;
+        normal += m[j] * w;
     });
-    acc / wsum
+    (acc / wsum, normal)
 }
 
 /// The Shepard-averaged colour gradient m_i of every live fluid particle (zero for others)
@@ -295,7 +298,7 @@ impl Stage for Brackbill1992 {
                 return;
             }
             // The curvature's Shepard average over i's side of the surface.
-            let kappa = same_side_average(i, raw_kappa, m, &unit, mi, p, nb, d, k);
+            let (kappa, _) = same_side_average(i, raw_kappa, m, &unit, mi, p, nb, d, k);
             *a += m[i] * (s * kappa / (p.density[i] * delta_1));
         });
         ctx.scratch.give(smoothed);

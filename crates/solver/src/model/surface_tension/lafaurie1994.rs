@@ -38,7 +38,8 @@ use crate::stage::{Slot, Stage, StageContext, StageReport};
 use crate::state::Phase;
 
 use super::brackbill1992::{
-    NORMAL_THRESHOLD, capillary_time_step, flat_surface_delta, smoothed_colour_gradient,
+    NORMAL_THRESHOLD, capillary_time_step, flat_surface_delta, same_side_average,
+    smoothed_colour_gradient,
 };
 
 /// CSS with one surface tension coefficient per material [N/m].
@@ -172,19 +173,8 @@ impl Stage for Lafaurie1994 {
             if pull[i].is_nan() {
                 return;
             }
-            let w0 = p.rest_volume[i] * k.w(0.0);
-            let (n0, mut normal) = (m[i].norm(), m[i] * w0);
-            let (mut acc, mut delta) = (pull[i] * w0 * n0, w0 * n0);
-            nb.fluid.each_kernel(i, &p.x, d, k, |j, wij| {
-                if pull[j].is_nan() || unit(j).is_none_or(|uj| uj.dot(&ui) <= 0.0) {
-                    return;
-                }
-                let (w, nj) = (p.rest_volume[j] * wij, m[j].norm());
-                acc += pull[j] * w * nj;
-                delta += w * nj;
-                normal += m[j] * w;
-            });
-            *a += normal.normalize() * (acc / delta * n0 / p.rest_density[i]);
+            let (avg, normal) = same_side_average(i, pull, m, &unit, ui, p, nb, d, k);
+            *a += normal.normalize() * (avg * m[i].norm() / p.rest_density[i]);
         });
         ctx.scratch.give(normals);
         ctx.scratch.give(mbuf);
