@@ -137,8 +137,8 @@ pub fn rim_speed(edge: &[(f64, f64)], thickness: f64, from: f64) -> Option<f64> 
 /// The end-of-run metrics, each from the run's second half: `retraction_speed`, the half
 /// length's fall per second, `retraction_speed_culick`, `retraction_speed_error`
 /// (relative); `rim_speed`, the fall of the rim's centre (`rim_speed()`), and
-/// `rim_speed_error` (relative to Culick's); `rim_pull`, the half's momentum loss per second per unit width over 2 sigma
-/// ([`Sheet::half_momentum`]), and `rim_pull_error` = |rim_pull - 1|; and
+/// `rim_speed_error` (relative to Culick's); `rim_pull`, the half's momentum loss per
+/// second per unit width over 2 sigma ([`Sheet::half_momentum`]), and `rim_pull_error` = |rim_pull - 1|; and
 /// `sheet_largest_fraction`, the mass share of the largest part of the fluid whose
 /// particles lie within one support radius of each other. `edge` and `momentum` are the
 /// series (t, half length) and (t, half momentum).
@@ -161,7 +161,8 @@ pub fn sheet_retraction(
             metrics.insert("retraction_speed_error".into(), (s / v - 1.0).abs());
         }
     }
-    let rim = Sheet::of(case).and_then(|sheet| rim_speed(edge, sheet.thickness, from));
+    let sheet = Sheet::of(case);
+    let rim = sheet.and_then(|sheet| rim_speed(edge, sheet.thickness, from));
     if let Some(s) = rim {
         metrics.insert("rim_speed".into(), s);
         if let Some(v) = culick {
@@ -169,9 +170,7 @@ pub fn sheet_retraction(
         }
     }
     let sigma = case.materials.first().map(|m| m.surface_tension);
-    if let (Some(sheet), Some(sigma), Some(dp)) =
-        (Sheet::of(case), sigma, slope_from(momentum, from))
-    {
+    if let (Some(sheet), Some(sigma), Some(dp)) = (sheet, sigma, slope_from(momentum, from)) {
         let pull = -dp / (2.0 * sigma * sheet.width);
         metrics.insert("rim_pull".into(), pull);
         metrics.insert("rim_pull_error".into(), (pull - 1.0).abs());
