@@ -439,10 +439,13 @@ fn droplet_period_holds_from_ohnesorge_0003_to_01_at_two_radii() {
     eprintln!("worst period error {:.3} ({})", worst.0, worst.1);
 }
 
-/// The same droplet unstretched stays at rest: over the second half of the run
-/// its kinetic energy averages under 5 % of the stretched droplet's mode-2 energy
-/// sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975). Measured 7.1e-8 J (the CSF: 7e-8 J); with the raw colour
-/// gradient's normals the droplet boiled at 1.5e-4 J.
+/// The same droplet unstretched stays at rest, with either surface form, over 0.5 s (seven
+/// periods): its kinetic energy averages under 5 % of the stretched droplet's mode-2
+/// energy sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975) from 0.06 s on, and its centre of
+/// mass moves at under 1e-4 m/s (0.03 % of the capillary speed sqrt(sigma / (rho R)) =
+/// 0.32 m/s). Measured: the CSS 4.2e-8 J and 1.4e-6 m/s, the CSF 5.4e-8 J and 6.6e-7 m/s.
+/// Before each free surface lost its net force the droplet drifted off at 12 mm/s by 0.5 s
+/// (the CSF: 4.5 mm/s); with the raw colour gradient's normals it boiled at 1.5e-4 J.
 #[test]
 fn droplet_at_rest_stays_at_rest() {
     let dir = scratch("rest");
@@ -451,20 +454,36 @@ fn droplet_at_rest_stays_at_rest() {
     let text = std::fs::read_to_string(case).unwrap();
     let from = "stretch = [1.1, 0.953462589, 0.953462589]";
     assert!(text.contains(from));
-    let modified = dir.join("case.toml");
-    std::fs::write(
-        &modified,
-        text.replacen(from, "stretch = [1.0, 1.0, 1.0]", 1),
-    )
-    .unwrap();
-    let (out, _) = run_smoke(modified.to_str().unwrap(), "rest_out");
-    let ke: Vec<f64> = series(&out, "kinetic_energy")
-        .into_iter()
-        .filter(|(t, _)| *t >= 0.06)
-        .map(|(_, v)| v)
-        .collect();
-    let mean = ke.iter().sum::<f64>() / ke.len() as f64;
-    assert!(mean < 0.05 * 4.8e-6, "kinetic energy {mean} J at rest");
+    let text = with_keys(
+        &text.replacen(from, "stretch = [1.0, 1.0, 1.0]", 1),
+        &[
+            ("end_time", "0.5".into()),
+            ("output_interval", "0.01".into()),
+        ],
+    );
+    for form in ["css", "csf"] {
+        let modified = dir.join(format!("{form}.toml"));
+        let text = text.replacen(
+            "[solver]",
+            &format!("[solver]\nsurface_tension = \"{form}\""),
+            1,
+        );
+        std::fs::write(&modified, text).unwrap();
+        let (out, m) = run_smoke(modified.to_str().unwrap(), &format!("rest_{form}"));
+        let ke: Vec<f64> = series(&out, "kinetic_energy")
+            .into_iter()
+            .filter(|(t, _)| *t >= 0.06)
+            .map(|(_, v)| v)
+            .collect();
+        let mean = ke.iter().sum::<f64>() / ke.len() as f64;
+        let drift = m["centre_speed_max"].as_f64().unwrap();
+        eprintln!("{form}: kinetic energy {mean:.2e} J, centre speed up to {drift:.2e} m/s");
+        assert!(
+            mean < 0.05 * 4.8e-6,
+            "{form}: kinetic energy {mean} J at rest"
+        );
+        assert!(drift < 1e-4, "{form}: the centre moves at {drift} m/s");
+    }
 }
 
 /// The Taylor-Culick sheet (4 mm thick, eight spacings at smoke): the analysis measures
@@ -472,9 +491,9 @@ fn droplet_at_rest_stays_at_rest() {
 /// sqrt(2 sigma / (rho h)) of the case; the edge speed is the least-squares fall of the
 /// half length L over the run's second half, the rim speed that of the rim's centre
 /// L - sqrt(h (L(0) - L) / pi), the pull that of the half's momentum over 2 sigma per unit
-/// width, all recomputed here from `series.csv`. Measured: rim 0.982 of Culick's speed,
-/// edge 0.843 (it trails the centre by the growing rim's radius), pull 0.959 of 2 sigma,
-/// largest part 0.997; the rim speed squared agrees with the pull (0.964).
+/// width, all recomputed here from `series.csv`. Measured: rim 1.013 of Culick's speed,
+/// edge 0.870 (it trails the centre by the growing rim's radius), pull 0.962 of 2 sigma,
+/// largest part 0.997; the rim speed squared agrees with the pull (1.025).
 #[test]
 fn sheet_retraction_reports_the_rim_speed_and_pull_against_culick() {
     let (out, m) = run_smoke("cases/verification/sheet_retraction.toml", "sheet");

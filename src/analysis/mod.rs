@@ -303,6 +303,24 @@ pub fn deformation(solver: &Solver) -> f64 {
     (i2[0] - 0.5 * (i2[1] + i2[2])) / (i2[0] + i2[1] + i2[2])
 }
 
+/// Speed of the fluid's centre of mass, |sum m v| / sum m [m/s] (0 without fluid): a free
+/// droplet's stays at its initial value, zero from rest, if the forces conserve momentum.
+pub fn centre_speed(solver: &Solver) -> f64 {
+    let p = &solver.particles;
+    let (mut momentum, mut mass) = (splat_solver::Vec3::zeros(), 0.0);
+    for i in 0..p.len() {
+        if p.phase[i] == Phase::Fluid {
+            momentum += p.v[i] * p.mass[i];
+            mass += p.mass[i];
+        }
+    }
+    if mass > 0.0 {
+        momentum.norm() / mass
+    } else {
+        0.0
+    }
+}
+
 /// Turning points of a sampled oscillation, with hysteresis: a maximum (minimum) is recorded
 /// once the signal has fallen (risen) by more than `threshold` below (above) it, so noise
 /// smaller than the threshold makes no turning points. The first sample starts a maximum

@@ -196,7 +196,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Poiseuille { .. }) => header.push("poiseuille_error"),
         Some(Analysis::Sphericity {}) => header.push("sphericity"),
         Some(Analysis::Spread { .. }) => header.extend(["spread_factor", "deposit_spread_factor"]),
-        Some(Analysis::OscillatingDroplet {}) => header.push("deformation"),
+        Some(Analysis::OscillatingDroplet {}) => header.extend(["deformation", "centre_speed"]),
         Some(Analysis::SheetRetraction {}) => header.extend(["half_length", "half_momentum"]),
         Some(Analysis::SlidingFilm { .. }) => header.extend(["film_speed", "film_speed_exact"]),
         None => {}
@@ -362,7 +362,10 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                     let tracker = spread.as_mut().expect("spread analysis has a tracker");
                     row.extend(tracker.sample(&solver, t))
                 }
-                Some(Analysis::OscillatingDroplet {}) => row.push(analysis::deformation(&solver)),
+                Some(Analysis::OscillatingDroplet {}) => row.extend([
+                    analysis::deformation(&solver),
+                    analysis::centre_speed(&solver),
+                ]),
                 Some(Analysis::SheetRetraction {}) => {
                     let sheet = analysis::Sheet::of(case).expect("validated: a block");
                     row.extend([analysis::half_length(&solver), sheet.half_momentum(&solver)])
@@ -618,6 +621,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 * std::f64::consts::PI
                 * (m.density * r.powi(3) / (8.0 * m.surface_tension)).sqrt();
             metrics.insert("oscillation_period_rayleigh".into(), rayleigh);
+            let drift = st.series.column("centre_speed");
+            let drift = drift.iter().map(|(_, v)| *v).fold(0.0, f64::max);
+            metrics.insert("centre_speed_max".into(), drift);
             metrics.insert(
                 "oscillation_turning_points".into(),
                 st.turning.times.len() as f64,

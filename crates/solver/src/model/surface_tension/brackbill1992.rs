@@ -61,6 +61,8 @@ pub struct Brackbill1992 {
     above: Vec<bool>,
     /// Per particle: its raw curvature (NaN: none), then the smoothed one.
     kappa: Vec<f64>,
+    /// Removes each closed free surface's net force.
+    closed: super::closed_surface::ClosedSurfaces,
 }
 
 /// Integral of |m| across a flat free surface of the lattice of spacing h / 2 [-]: the sum
@@ -216,6 +218,7 @@ impl Brackbill1992 {
             delta_1: flat_surface_delta(kernel),
             above: Vec::new(),
             kappa: Vec::new(),
+            closed: Default::default(),
         }
     }
 }
@@ -230,7 +233,9 @@ impl Stage for Brackbill1992 {
     }
 
     fn heap_bytes(&self) -> usize {
-        crate::buffer::bytes(&self.above) + crate::buffer::bytes(&self.kappa)
+        crate::buffer::bytes(&self.above)
+            + crate::buffer::bytes(&self.kappa)
+            + self.closed.heap_bytes()
     }
 
     fn max_time_step(&self, spacing: f64) -> Option<f64> {
@@ -291,7 +296,9 @@ impl Stage for Brackbill1992 {
             *kap = (-2.0 * div / tangential).clamp(-4.0 / h, 4.0 / h);
         });
         let raw_kappa = &self.kappa;
-        par::for_each(ctx.accel, |i, a| {
+        let mut own = ctx.scratch.take(p.live());
+        par::for_each(&mut own, |i, a| {
+            *a = Vec3::zeros();
             let s = sigma.get(p.material[i] as usize).copied().unwrap_or(0.0);
             let Some(mi) = unit(i) else { return };
             if s == 0.0 || raw_kappa[i].is_nan() {
@@ -299,8 +306,11 @@ impl Stage for Brackbill1992 {
             }
             // The curvature's Shepard average over i's side of the surface.
             let (kappa, _) = same_side_average(i, raw_kappa, m, &unit, mi, p, nb, d, k);
-            *a += m[i] * (s * kappa / (p.density[i] * delta_1));
+            *a = m[i] * (s * kappa / (p.density[i] * delta_1));
         });
+        self.closed.remove_net_force(p, nb, &mut own);
+        par::for_each(ctx.accel, |i, a| *a += own[i]);
+        ctx.scratch.give(own);
         ctx.scratch.give(smoothed);
         ctx.scratch.give(normals);
         Ok(StageReport::default())

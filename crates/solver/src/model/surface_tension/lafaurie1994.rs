@@ -41,6 +41,7 @@ use super::brackbill1992::{
     NORMAL_THRESHOLD, capillary_time_step, flat_surface_delta, same_side_average,
     smoothed_colour_gradient,
 };
+use super::closed_surface::ClosedSurfaces;
 
 /// CSS with one surface tension coefficient per material [N/m].
 #[derive(Debug)]
@@ -58,6 +59,8 @@ pub struct Lafaurie1994 {
     stress: Vec<[f64; 6]>,
     /// Per particle: the normal part of the stress divergence per unit |m| (NaN: none).
     pull: Vec<f64>,
+    /// Removes each closed free surface's net force.
+    closed: ClosedSurfaces,
 }
 
 impl Lafaurie1994 {
@@ -71,6 +74,7 @@ impl Lafaurie1994 {
             above: Vec::new(),
             stress: Vec::new(),
             pull: Vec::new(),
+            closed: ClosedSurfaces::default(),
         }
     }
 }
@@ -98,6 +102,7 @@ impl Stage for Lafaurie1994 {
         crate::buffer::bytes(&self.above)
             + crate::buffer::bytes(&self.stress)
             + crate::buffer::bytes(&self.pull)
+            + self.closed.heap_bytes()
     }
 
     fn max_time_step(&self, spacing: f64) -> Option<f64> {
@@ -168,14 +173,19 @@ impl Stage for Lafaurie1994 {
         // nbar_i / rho0_i. Where the normal turns (a rim's neck), the average pull along i's
         // own normal pulled sheets 8 spacings thick with 1.32 of 2 sigma.
         let pull = &self.pull;
-        par::for_each(ctx.accel, |i, a| {
+        let mut own = ctx.scratch.take(p.live());
+        par::for_each(&mut own, |i, a| {
+            *a = Vec3::zeros();
             let Some(ui) = unit(i) else { return };
             if pull[i].is_nan() {
                 return;
             }
             let (avg, normal) = same_side_average(i, pull, m, &unit, ui, p, nb, d, k);
-            *a += normal.normalize() * (avg * m[i].norm() / p.rest_density[i]);
+            *a = normal.normalize() * (avg * m[i].norm() / p.rest_density[i]);
         });
+        self.closed.remove_net_force(p, nb, &mut own);
+        par::for_each(ctx.accel, |i, a| *a += own[i]);
+        ctx.scratch.give(own);
         ctx.scratch.give(normals);
         ctx.scratch.give(mbuf);
         Ok(StageReport::default())

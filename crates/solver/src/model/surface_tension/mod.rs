@@ -2,4 +2,5 @@
 
 pub mod akinci2013;
 pub mod brackbill1992;
+pub mod closed_surface;
 pub mod lafaurie1994;
