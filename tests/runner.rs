@@ -393,8 +393,8 @@ fn with_keys(text: &str, keys: &[(&str, String)]) -> String {
 /// The mode-2 droplet from Ohnesorge number mu / sqrt(rho sigma R) = 0.003 to 0.1, at
 /// R = 10 mm and at 5 mm with the particles, the domain and the time step scaled alike:
 /// the period within 10 % of Rayleigh's and no particle lost. Measured at smoke (CSS),
-/// Oh 0.003 / 0.01 / 0.03 / 0.1: errors 0.000 / 0.002 / 0.037 / 0.043 at 10 mm, 0.003 /
-/// 0.002 / 0.038 / 0.045 at 5 mm, none lost (with the pull applied along each particle's
+/// Oh 0.003 / 0.01 / 0.03 / 0.1: errors 0.005 / 0.001 / 0.037 / 0.042 at 10 mm, 0.012 /
+/// 0.001 / 0.037 / 0.034 at 5 mm, none lost (with the pull applied along each particle's
 /// own normal, 8 left at 5 mm and Oh 0.003). The CSF gave 0.032 / 0.126 / 0.083 / 0.064.
 #[test]
 fn droplet_period_holds_from_ohnesorge_0003_to_01_at_two_radii() {
