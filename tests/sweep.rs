@@ -105,6 +105,8 @@ fn two_by_two_sweep_writes_a_row_per_point_and_shards_merge_to_the_same_table() 
         md.contains("4 of 4 points") && md.contains("Roisman"),
         "{md}"
     );
+    // Points at different numbers are no replicas.
+    assert!(!md.contains("## Replicas"), "{md}");
     assert_eq!(
         md.lines().filter(|l| l.starts_with("| p00")).count(),
         4,
@@ -140,6 +142,67 @@ fn an_axis_that_names_no_case_key_is_rejected_by_name() {
         !dir.join("out").exists(),
         "nothing may be written for a bad study"
     );
+}
+
+/// Points that differ only in a shift of the droplet (the 900 K case at smoke, shifted by 0
+/// to 3 nm: the same Re, We and Ste) are replicas: the report gives the mean, the sample
+/// standard deviation and the range of their spread factor, recomputed here from
+/// `points.csv` (measured 2.189 +- 0.015, 2.168 to 2.200).
+#[test]
+fn replicas_report_the_scatter_of_a_single_run() {
+    let dir = scratch("replicas");
+    let base = std::fs::canonicalize("cases/paper/preheated_900K.toml").unwrap();
+    let text = format!(
+        "name = \"shift\"\nbase = {:?}\nlevels = [\"smoke\"]\n\
+         [[axes]]\nname = \"offset\"\n[axes.set]\n\"fluid[0].center[0]\" = [0.0, 1.0e-9, 2.0e-9, 3.0e-9]\n",
+        base.display().to_string()
+    );
+    let s = dir.join("study.toml");
+    std::fs::write(&s, text).unwrap();
+    let out = dir.join("out");
+    let o = sweep(&s, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = rows(&out);
+    let xi = table[0].iter().position(|c| c == "spread_factor").unwrap();
+    let v: Vec<f64> = table[1..].iter().map(|r| r[xi].parse().unwrap()).collect();
+    assert_eq!(v.len(), 4);
+    let mean = v.iter().sum::<f64>() / 4.0;
+    let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 3.0).sqrt();
+    eprintln!("spread factors {v:?}: mean {mean}, sd {sd}");
+    let md = std::fs::read_to_string(out.join("index.md")).unwrap();
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| spread_factor |"))
+        .unwrap_or_else(|| panic!("{md}"));
+    let cells: Vec<f64> = row
+        .split('|')
+        .filter_map(|c| c.trim().parse::<f64>().ok())
+        .collect();
+    assert_eq!(cells.len(), 4, "{row}");
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for (got, want) in cells.iter().zip([mean, sd, lo, hi]) {
+        assert!(
+            (got - want).abs() <= 1e-3 * want.abs().max(1e-3),
+            "{row}: {want}"
+        );
+    }
+}
+
+/// The shipped scatter studies load: the seed's droplet on the 300 K and 900 K substrates
+/// at four sideways shifts, coarse.
+#[test]
+fn shipped_scatter_studies_validate() {
+    for t in ["300K", "900K"] {
+        let path = format!("cases/studies/scatter_{t}.toml");
+        let s = splat::sweep::load(Path::new(&path)).unwrap();
+        assert_eq!(s.points.len(), 4, "{path}");
+        assert!(
+            s.points
+                .iter()
+                .all(|p| p.level == splat::case::Level::Coarse)
+        );
+    }
 }
 
 /// The shipped study loads: 4 diameters x 4 speeds at the coarse level, every point's

@@ -320,6 +320,7 @@ pub fn report(study: &Study, out: &Path) -> Result<(), String> {
         md += "\n";
     }
     md += "\n";
+    md += &replicas(&records, &value, &col);
     md += "## Correlations (evaluated at each point's numbers)\n\n| correlation | assumes |\n|---|---|\n";
     for c in Correlation::ALL {
         md += &format!("| {} | {} |\n", c.citation(), c.assumptions());
@@ -333,6 +334,61 @@ pub fn report(study: &Study, out: &Path) -> Result<(), String> {
            contact angle 90 degrees.\n";
     crate::io::atomic::write_atomic(&out.join("index.md"), md.as_bytes())
         .map_err(|e| format!("{}: {e}", out.join("index.md").display()))
+}
+
+/// Where every point has the same Re, We and Ste (and there are two or more; a number
+/// without a value, Ste on a wall, counts as the same), the points
+/// are replicas of one impact that differ only in what the axes set (a shift of the
+/// droplet, say): the section giving the mean, the sample standard deviation and the range
+/// of the spread factor and the splash fraction over them, the scatter of a single run.
+/// Empty otherwise.
+fn replicas(
+    records: &[csv::StringRecord],
+    value: &dyn Fn(&csv::StringRecord, Option<usize>) -> f64,
+    col: &dyn Fn(&str) -> Option<usize>,
+) -> String {
+    let same = |name: &str| {
+        let v: Vec<f64> = records.iter().map(|r| value(r, col(name))).collect();
+        // A number the case has no value for (Ste on a wall) is the same at every point.
+        v.iter()
+            .all(|x| *x == v[0] || (x.is_nan() && v[0].is_nan()))
+    };
+    let re = records.first().map_or(f64::NAN, |r| value(r, col("Re")));
+    if records.len() < 2 || !re.is_finite() || !["Re", "We", "Ste"].iter().all(|n| same(n)) {
+        return String::new();
+    }
+    let mut md = format!(
+        "## Replicas\n\nEvery point has the same Re, We and Ste: the {} points differ only in \
+         what the axes set, and their spread is the scatter of a single run.\n\n\
+         | metric | mean | standard deviation | min | max |\n|---|---|---|---|---|\n",
+        records.len()
+    );
+    for name in ["spread_factor", "splash_fraction"] {
+        let v: Vec<f64> = records
+            .iter()
+            .map(|r| value(r, col(name)))
+            .filter(|x| x.is_finite())
+            .collect();
+        if v.len() < 2 {
+            continue;
+        }
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
+        md += &format!(
+            "| {name} | {} | {} | {} | {} |\n",
+            four_digits(mean),
+            four_digits(sd),
+            four_digits(lo),
+            four_digits(hi)
+        );
+    }
+    md + "\n"
 }
 
 /// Per correlation (by its series index: splat is 0), its spread factor against the number
