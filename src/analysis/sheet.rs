@@ -138,10 +138,10 @@ pub fn rim_speed(edge: &[(f64, f64)], thickness: f64, from: f64) -> Option<f64> 
 /// length's fall per second, `retraction_speed_culick`, `retraction_speed_error`
 /// (relative); `rim_speed`, the fall of the rim's centre (`rim_speed()`), and
 /// `rim_speed_error` (relative to Culick's); `rim_pull`, the half's momentum loss per
-/// second per unit width over 2 sigma ([`Sheet::half_momentum`]), and `rim_pull_error` = |rim_pull - 1|; and
-/// `sheet_largest_fraction`, the mass share of the largest part of the fluid whose
-/// particles lie within one support radius of each other. `edge` and `momentum` are the
-/// series (t, half length) and (t, half momentum).
+/// second per unit width over 2 sigma ([`Sheet::half_momentum`]), and `rim_pull_error` =
+/// |rim_pull - 1|; and `sheet_largest_fraction`, the mass share of the largest part of
+/// the fluid whose particles lie within one support radius of each other. `edge` and
+/// `momentum` are the series (t, half length) and (t, half momentum).
 pub fn sheet_retraction(
     case: &Case,
     solver: &Solver,

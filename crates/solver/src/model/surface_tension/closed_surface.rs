@@ -92,7 +92,7 @@ impl ClosedSurfaces {
             }
             self.touches[i] = touches;
         }
-        // A root has the smallest index of its set: it is summed before its members.
+        // Per root: the set's net force, its mass and whether anything touches it.
         for (i, a) in accel.iter().enumerate().take(n) {
             if self.parent[i] != NONE {
                 let r = self.find(i as u32) as usize;
