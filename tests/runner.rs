@@ -443,9 +443,11 @@ fn droplet_period_holds_from_ohnesorge_0003_to_01_at_two_radii() {
 /// periods): its kinetic energy averages under 5 % of the stretched droplet's mode-2
 /// energy sigma 4 pi R^2 0.4 a^2 = 4.8e-6 J (a = 0.0975) from 0.06 s on, and its centre of
 /// mass moves at under 1e-4 m/s (0.03 % of the capillary speed sqrt(sigma / (rho R)) =
-/// 0.32 m/s). Measured: the CSS 4.2e-8 J and 1.4e-6 m/s, the CSF 5.4e-8 J and 6.6e-7 m/s.
-/// Before each free surface lost its net force the droplet drifted off at 12 mm/s by 0.5 s
-/// (the CSF: 4.5 mm/s); with the raw colour gradient's normals it boiled at 1.5e-4 J.
+/// 0.32 m/s) and it turns at under 0.01 rad/s (its surface at under 1e-4 m/s). Measured:
+/// the CSS 4.1e-8 J, 1.4e-6 m/s and 2.1e-4 rad/s; the CSF 5.1e-8 J, 9.3e-7 m/s and
+/// 8.6e-5 rad/s. Before each free surface lost its net force the droplet drifted off at
+/// 12 mm/s by 0.5 s (the CSF: 4.5 mm/s), and before it lost its torque it turned at
+/// 0.1 rad/s by 0.5 s; with the raw colour gradient's normals it boiled at 1.5e-4 J.
 #[test]
 fn droplet_at_rest_stays_at_rest() {
     let dir = scratch("rest");
@@ -477,12 +479,17 @@ fn droplet_at_rest_stays_at_rest() {
             .collect();
         let mean = ke.iter().sum::<f64>() / ke.len() as f64;
         let drift = m["centre_speed_max"].as_f64().unwrap();
-        eprintln!("{form}: kinetic energy {mean:.2e} J, centre speed up to {drift:.2e} m/s");
+        let spin = m["spin_rate_max"].as_f64().unwrap();
+        eprintln!(
+            "{form}: kinetic energy {mean:.2e} J, centre speed up to {drift:.2e} m/s, \
+             spin up to {spin:.2e} rad/s"
+        );
         assert!(
             mean < 0.05 * 4.8e-6,
             "{form}: kinetic energy {mean} J at rest"
         );
         assert!(drift < 1e-4, "{form}: the centre moves at {drift} m/s");
+        assert!(spin < 1e-2, "{form}: the droplet turns at {spin} rad/s");
     }
 }
 

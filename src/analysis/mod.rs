@@ -321,6 +321,31 @@ pub fn centre_speed(solver: &Solver) -> f64 {
     }
 }
 
+/// Angular speed of the fluid about its centre of mass, |I^-1 L| [rad/s] (I the inertia
+/// tensor and L the angular momentum about the centre; 0 without fluid or with a singular
+/// I): a free droplet at rest stays at zero if the forces conserve angular momentum.
+pub fn spin_rate(solver: &Solver) -> f64 {
+    use splat_solver::Vec3;
+    let p = &solver.particles;
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Fluid)
+        .collect();
+    let mass: f64 = fluid.iter().map(|&i| p.mass[i]).sum();
+    if mass <= 0.0 {
+        return 0.0;
+    }
+    let c = fluid.iter().map(|&i| p.x[i] * p.mass[i]).sum::<Vec3>() / mass;
+    let u = fluid.iter().map(|&i| p.v[i] * p.mass[i]).sum::<Vec3>() / mass;
+    let (mut l, mut inertia) = (Vec3::zeros(), nalgebra::Matrix3::zeros());
+    for &i in &fluid {
+        let q = p.x[i] - c;
+        l += q.cross(&((p.v[i] - u) * p.mass[i]));
+        inertia +=
+            (nalgebra::Matrix3::identity() * q.norm_squared() - q * q.transpose()) * p.mass[i];
+    }
+    inertia.try_inverse().map_or(0.0, |inv| (inv * l).norm())
+}
+
 /// Turning points of a sampled oscillation, with hysteresis: a maximum (minimum) is recorded
 /// once the signal has fallen (risen) by more than `threshold` below (above) it, so noise
 /// smaller than the threshold makes no turning points. The first sample starts a maximum

@@ -196,7 +196,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
         Some(Analysis::Poiseuille { .. }) => header.push("poiseuille_error"),
         Some(Analysis::Sphericity {}) => header.push("sphericity"),
         Some(Analysis::Spread { .. }) => header.extend(["spread_factor", "deposit_spread_factor"]),
-        Some(Analysis::OscillatingDroplet {}) => header.extend(["deformation", "centre_speed"]),
+        Some(Analysis::OscillatingDroplet {}) => {
+            header.extend(["deformation", "centre_speed", "spin_rate"])
+        }
         Some(Analysis::SheetRetraction {}) => header.extend(["half_length", "half_momentum"]),
         Some(Analysis::SlidingFilm { .. }) => header.extend(["film_speed", "film_speed_exact"]),
         None => {}
@@ -365,6 +367,7 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 Some(Analysis::OscillatingDroplet {}) => row.extend([
                     analysis::deformation(&solver),
                     analysis::centre_speed(&solver),
+                    analysis::spin_rate(&solver),
                 ]),
                 Some(Analysis::SheetRetraction {}) => {
                     let sheet = analysis::Sheet::of(case).expect("validated: a block");
@@ -624,6 +627,9 @@ pub fn run(case: &Case, opts: &RunOptions) -> Result<RunSummary, RunError> {
             let drift = st.series.column("centre_speed");
             let drift = drift.iter().map(|(_, v)| *v).fold(0.0, f64::max);
             metrics.insert("centre_speed_max".into(), drift);
+            let spin = st.series.column("spin_rate");
+            let spin = spin.iter().map(|(_, v)| *v).fold(0.0, f64::max);
+            metrics.insert("spin_rate_max".into(), spin);
             metrics.insert(
                 "oscillation_turning_points".into(),
                 st.turning.times.len() as f64,

@@ -308,7 +308,7 @@ impl Stage for Brackbill1992 {
             let (kappa, _) = same_side_average(i, raw_kappa, m, &unit, mi, p, nb, d, k);
             *a = m[i] * (s * kappa / (p.density[i] * delta_1));
         });
-        self.closed.remove_net_force(p, nb, &mut own);
+        self.closed.remove_net_force_and_torque(p, nb, d, &mut own);
         par::for_each(ctx.accel, |i, a| *a += own[i]);
         ctx.scratch.give(own);
         ctx.scratch.give(smoothed);

@@ -183,7 +183,7 @@ impl Stage for Lafaurie1994 {
             let (avg, normal) = same_side_average(i, pull, m, &unit, ui, p, nb, d, k);
             *a = normal.normalize() * (avg * m[i].norm() / p.rest_density[i]);
         });
-        self.closed.remove_net_force(p, nb, &mut own);
+        self.closed.remove_net_force_and_torque(p, nb, d, &mut own);
         par::for_each(ctx.accel, |i, a| *a += own[i]);
         ctx.scratch.give(own);
         ctx.scratch.give(normals);
