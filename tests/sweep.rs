@@ -194,14 +194,15 @@ fn replicas_report_the_scatter_of_a_single_run() {
 #[test]
 fn shipped_scatter_studies_validate() {
     for t in ["300K", "900K"] {
-        let path = format!("cases/studies/scatter_{t}.toml");
-        let s = splat::sweep::load(Path::new(&path)).unwrap();
-        assert_eq!(s.points.len(), 4, "{path}");
-        assert!(
-            s.points
-                .iter()
-                .all(|p| p.level == splat::case::Level::Coarse)
-        );
+        for (suffix, level) in [
+            ("", splat::case::Level::Coarse),
+            ("_paper", splat::case::Level::Paper),
+        ] {
+            let path = format!("cases/studies/scatter_{t}{suffix}.toml");
+            let s = splat::sweep::load(Path::new(&path)).unwrap();
+            assert_eq!(s.points.len(), 4, "{path}");
+            assert!(s.points.iter().all(|p| p.level == level), "{path}");
+        }
     }
 }
 

@@ -1,6 +1,8 @@
 //! Case analyses: pure functions of the particle state that give series columns and metrics.
 
 use crate::case::{Case, FluidBody, Wall};
+use nalgebra::Matrix3;
+use splat_solver::Vec3;
 use splat_solver::pipeline::Solver;
 use splat_solver::state::Phase;
 
@@ -322,26 +324,29 @@ pub fn centre_speed(solver: &Solver) -> f64 {
 }
 
 /// Angular speed of the fluid about its centre of mass, |I^-1 L| [rad/s] (I the inertia
-/// tensor and L the angular momentum about the centre; 0 without fluid or with a singular
-/// I): a free droplet at rest stays at zero if the forces conserve angular momentum.
+/// tensor and L the angular momentum about the centre, relative to its motion; 0 without
+/// fluid or with a singular I): a free droplet at rest stays at zero if the forces conserve
+/// angular momentum.
 pub fn spin_rate(solver: &Solver) -> f64 {
-    use splat_solver::Vec3;
     let p = &solver.particles;
-    let fluid: Vec<usize> = (0..p.len())
-        .filter(|&i| p.phase[i] == Phase::Fluid)
-        .collect();
-    let mass: f64 = fluid.iter().map(|&i| p.mass[i]).sum();
+    let fluid = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid);
+    angular_speed(fluid.map(|i| (p.x[i], p.v[i], p.mass[i])))
+}
+
+/// |I^-1 L| of point masses (position, velocity, mass) about their centre of mass
+/// [rad/s]: for a rigid motion v = u + omega x (x - c), exactly |omega|.
+fn angular_speed(points: impl Iterator<Item = (Vec3, Vec3, f64)> + Clone) -> f64 {
+    let mass: f64 = points.clone().map(|(_, _, m)| m).sum();
     if mass <= 0.0 {
         return 0.0;
     }
-    let c = fluid.iter().map(|&i| p.x[i] * p.mass[i]).sum::<Vec3>() / mass;
-    let u = fluid.iter().map(|&i| p.v[i] * p.mass[i]).sum::<Vec3>() / mass;
-    let (mut l, mut inertia) = (Vec3::zeros(), nalgebra::Matrix3::zeros());
-    for &i in &fluid {
-        let q = p.x[i] - c;
-        l += q.cross(&((p.v[i] - u) * p.mass[i]));
-        inertia +=
-            (nalgebra::Matrix3::identity() * q.norm_squared() - q * q.transpose()) * p.mass[i];
+    let c = points.clone().map(|(x, _, m)| x * m).sum::<Vec3>() / mass;
+    let u = points.clone().map(|(_, v, m)| v * m).sum::<Vec3>() / mass;
+    let (mut l, mut inertia) = (Vec3::zeros(), Matrix3::zeros());
+    for (x, v, m) in points {
+        let q = x - c;
+        l += q.cross(&((v - u) * m));
+        inertia += (Matrix3::identity() * q.norm_squared() - q * q.transpose()) * m;
     }
     inertia.try_inverse().map_or(0.0, |inv| (inv * l).norm())
 }
@@ -507,7 +512,39 @@ pub fn interface_temperature(solver: &Solver, case: &Case) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::TurningPoints;
+    use super::{TurningPoints, Vec3, angular_speed};
+
+    /// A lopsided cloud of unequal masses moving rigidly: the angular speed is |omega|
+    /// whatever its drift, and zero for the drift alone.
+    #[test]
+    fn angular_speed_of_a_rigid_motion_is_its_rate() {
+        let mut seed = 3u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let x: Vec<Vec3> = (0..200)
+            .map(|_| Vec3::new(2.0 * rand(), rand(), 0.5 * rand()))
+            .collect();
+        let m: Vec<f64> = (0..200).map(|_| 1.0 + rand()).collect();
+        let c = x.iter().zip(&m).map(|(x, m)| x * *m).sum::<Vec3>() / m.iter().sum::<f64>();
+        let drift = Vec3::new(3.0, -1.0, 2.0);
+        for omega in [
+            Vec3::new(0.0, 0.0, 0.7),
+            Vec3::new(-1.5, 0.4, 2.0),
+            Vec3::zeros(),
+        ] {
+            let v: Vec<Vec3> = x.iter().map(|x| drift + omega.cross(&(x - c))).collect();
+            let w = angular_speed((0..200).map(|i| (x[i], v[i], m[i])));
+            assert!(
+                (w - omega.norm()).abs() < 1e-9,
+                "{w} against {}",
+                omega.norm()
+            );
+        }
+    }
 
     /// A cosine sampled 14 times a period: the parabola vertices give the period to 0.5 %,
     /// where the raw sample times are up to 3.6 % off, at several phases of the sampling.
