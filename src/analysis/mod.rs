@@ -309,7 +309,7 @@ pub fn deformation(solver: &Solver) -> f64 {
 /// droplet's stays at its initial value, zero from rest, if the forces conserve momentum.
 pub fn centre_speed(solver: &Solver) -> f64 {
     let p = &solver.particles;
-    let (mut momentum, mut mass) = (splat_solver::Vec3::zeros(), 0.0);
+    let (mut momentum, mut mass) = (Vec3::zeros(), 0.0);
     for i in 0..p.len() {
         if p.phase[i] == Phase::Fluid {
             momentum += p.v[i] * p.mass[i];
@@ -518,13 +518,8 @@ mod tests {
     /// whatever its drift, and zero for the drift alone.
     #[test]
     fn angular_speed_of_a_rigid_motion_is_its_rate() {
-        let mut seed = 3u64;
-        let mut rand = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = splat_solver::rng::SplitMix64(3);
+        let mut rand = || rng.unit();
         let x: Vec<Vec3> = (0..200)
             .map(|_| Vec3::new(2.0 * rand(), rand(), 0.5 * rand()))
             .collect();

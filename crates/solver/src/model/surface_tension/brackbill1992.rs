@@ -61,7 +61,7 @@ pub struct Brackbill1992 {
     above: Vec<bool>,
     /// Per particle: its raw curvature (NaN: none), then the smoothed one.
     kappa: Vec<f64>,
-    /// Removes each closed free surface's net force.
+    /// Removes each closed free surface's net force and torque.
     closed: super::closed_surface::ClosedSurfaces,
 }
 

@@ -59,7 +59,7 @@ pub struct Lafaurie1994 {
     stress: Vec<[f64; 6]>,
     /// Per particle: the normal part of the stress divergence per unit |m| (NaN: none).
     pull: Vec<f64>,
-    /// Removes each closed free surface's net force.
+    /// Removes each closed free surface's net force and torque.
     closed: ClosedSurfaces,
 }
 
