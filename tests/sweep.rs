@@ -190,9 +190,25 @@ fn replicas_report_the_scatter_of_a_single_run() {
 }
 
 /// The shipped scatter studies load: the seed's droplet on the 300 K and 900 K substrates
-/// at four sideways shifts, coarse.
+/// at sixteen sideways shifts, coarse and paper; the resolution studies at five particle
+/// radii from coarse's down, each point's own.
 #[test]
 fn shipped_scatter_studies_validate() {
+    for t in ["300K", "900K"] {
+        let path = format!("cases/studies/resolution_{t}.toml");
+        let s = splat::sweep::load(Path::new(&path)).unwrap();
+        assert_eq!(s.points.len(), 5, "{path}");
+        let radii: Vec<f64> = s
+            .points
+            .iter()
+            .map(|p| p.values[0].1.as_float().unwrap())
+            .collect();
+        assert_eq!(
+            radii[0], 0.8e-6,
+            "{path}: the first point is the coarse level"
+        );
+        assert!(radii.windows(2).all(|w| w[1] < w[0]), "{path}: {radii:?}");
+    }
     for t in ["300K", "900K"] {
         for (suffix, level) in [
             ("", splat::case::Level::Coarse),
@@ -200,7 +216,7 @@ fn shipped_scatter_studies_validate() {
         ] {
             let path = format!("cases/studies/scatter_{t}{suffix}.toml");
             let s = splat::sweep::load(Path::new(&path)).unwrap();
-            assert_eq!(s.points.len(), 4, "{path}");
+            assert_eq!(s.points.len(), 16, "{path}");
             assert!(s.points.iter().all(|p| p.level == level), "{path}");
         }
     }

@@ -5,6 +5,7 @@
 
 pub mod figures;
 pub mod reference;
+pub mod replicas;
 pub mod seed_figures;
 pub mod write;
 
@@ -41,6 +42,10 @@ pub struct Summary {
     pub verification: Vec<Comparison>,
     /// The single-droplet cases at every level found beside DIR (see [`levels_beside`]).
     pub convergence: Vec<LevelRow>,
+    /// The replica studies beside a DIR named after a level (`../studies/`): each case's
+    /// scatter per level, and the seed's orderings read on the means (no verdict).
+    pub replicas: Vec<replicas::ReplicaStat>,
+    pub replica_orders: Vec<replicas::ReplicaOrder>,
     /// Figures written, relative to DIR.
     pub figures: Vec<String>,
     /// The figures that stand beside the seed's Figs. 3 to 7.
@@ -62,6 +67,9 @@ pub struct LevelRow {
     /// Spread factor at the end and at its largest [-].
     pub spread_factor: f64,
     pub spread_factor_max: f64,
+    /// Spread factor of everything deposited on the surface at the end (the splat and the
+    /// pieces that broke off it onto the surface) [-].
+    pub deposit_spread_factor: f64,
     /// Mass outside the splat over the droplet's [-].
     pub splash_fraction: f64,
     /// The splat's mass over everything deposited on the surface [-].
@@ -69,6 +77,15 @@ pub struct LevelRow {
     /// End of spreading from the start and from contact \[s\].
     pub spread_end_time: Option<f64>,
     pub spread_end_time_from_contact: Option<f64>,
+}
+
+/// The levels, coarsest first.
+pub const LEVELS: [&str; 3] = ["smoke", "coarse", "paper"];
+
+/// The level `dir` is named after, if any.
+fn report_level(dir: &Path) -> Option<&'static str> {
+    let own = dir.file_name()?.to_string_lossy();
+    LEVELS.into_iter().find(|l| *l == own)
 }
 
 /// The levels' report folders beside `dir` (its siblings named after a level, `dir`
@@ -83,8 +100,7 @@ pub fn levels_beside(dir: &Path) -> Vec<(String, PathBuf, Runs)> {
             .filter(|(_, m)| write::single(m))
             .collect()
     };
-    let levels = ["smoke", "coarse", "paper"];
-    if !own.as_deref().is_some_and(|o| levels.contains(&o)) {
+    if report_level(dir).is_none() {
         // A folder not named after a level stands alone.
         let r = singles(dir);
         return if r.is_empty() {
@@ -93,7 +109,7 @@ pub fn levels_beside(dir: &Path) -> Vec<(String, PathBuf, Runs)> {
             vec![("this folder".to_string(), dir.to_path_buf(), r)]
         };
     }
-    levels
+    LEVELS
         .into_iter()
         .filter_map(|level| {
             let d = if own.as_deref() == Some(level) {
@@ -119,6 +135,7 @@ fn level_rows(dir: &Path) -> Vec<LevelRow> {
                 radius: g("particle_radius").unwrap_or(f64::NAN),
                 spread_factor: g("spread_factor").unwrap_or(f64::NAN),
                 spread_factor_max: g("spread_factor_max").unwrap_or(f64::NAN),
+                deposit_spread_factor: g("deposit_spread_factor").unwrap_or(f64::NAN),
                 splash_fraction: splash,
                 splat_share_of_deposit: (1.0 - splash)
                     / g("deposited_fraction").unwrap_or(f64::NAN),
@@ -244,6 +261,11 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
     let figures = write::figures(&opts.dir, &cases, &verification)?;
     let seed_figures = seed_figures::seed_figures(&opts.dir, &cases)?;
     let convergence = level_rows(&opts.dir);
+    let replicas = report_level(&opts.dir).map_or_else(Vec::new, |_| {
+        let studies = opts.dir.parent().unwrap_or(Path::new("")).join("studies");
+        replicas::replica_stats(&studies, &paper)
+    });
+    let replica_orders = replicas::orders(&replicas, &paper);
     let levels = cases
         .iter()
         .chain(verification.iter())
@@ -264,6 +286,8 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         estimates,
         verification: verif,
         convergence,
+        replicas,
+        replica_orders,
         figures,
         seed_figures,
         pass,

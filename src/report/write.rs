@@ -348,22 +348,24 @@ pub fn tables(s: &Summary, paper: &Paper, sig: usize) -> String {
         }
     }
     md.push_str("\n## Convergence: the single-droplet cases at each level\n\n");
-    md.push_str("Levels found beside this folder. The splat's share is its mass over everything deposited on the surface.\n\n");
-    md.push_str("| case | level | r | spread factor | largest | splash | splat's share | end of spreading | from contact |\n|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("Levels found beside this folder. The spread factor is the splat's (the largest piece on the surface) at the end, the maximum its largest at an output time, the deposit's that of everything on the surface at the end. The splat's share is its mass over everything deposited on the surface.\n\n");
+    md.push_str("| case | level | r | spread factor | maximum | deposit | splash | splat's share | end of spreading | from contact |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &s.convergence {
         md.push_str(&format!(
-            "| {} | {} | {} m | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} m | {} | {} | {} | {} | {} | {} | {} |\n",
             r.case,
             r.level,
             num(r.radius),
             num(r.spread_factor),
             num(r.spread_factor_max),
+            num(r.deposit_spread_factor),
             num(r.splash_fraction),
             num(r.splat_share_of_deposit),
             secs(r.spread_end_time),
             secs(r.spread_end_time_from_contact)
         ));
     }
+    md.push_str(&replica_section(s, sig));
     md.push_str("\n## Tolerances\n\n| name | relative | reason |\n|---|---|---|\n");
     for (k, t) in &paper.tolerances {
         md.push_str(&format!("| {k} | {} | {} |\n", num(t.relative), t.reason));
@@ -371,6 +373,65 @@ pub fn tables(s: &Summary, paper: &Paper, sig: usize) -> String {
     md.push_str("\n## Runs\n\n| case | resolution |\n|---|---|\n");
     for (k, v) in &s.levels {
         md.push_str(&format!("| {k} | {v} |\n"));
+    }
+    md
+}
+
+/// The replica studies' scatter and the seed's orderings on their means; empty without
+/// replica studies.
+fn replica_section(s: &Summary, sig: usize) -> String {
+    if s.replicas.is_empty() {
+        return String::new();
+    }
+    let num = |v: f64| num_sig(v, sig);
+    let mut md = String::from(
+        "\n## The scatter of a single run: replica studies\n\nThe verdicts above are single \
+         runs. Each replica study beside this folder (`../studies/`) runs one case at one \
+         level several times with the droplet shifted sideways by a few nanometres; the spread \
+         of its runs is the scatter of a single run. These rows read the seed's statements and \
+         the change from the coarser level on the means, and carry no verdict.\n\n\
+         | case | level | study | runs | metric | mean | standard deviation | standard error | seed | mean against the seed | from the coarser level |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let pct = |v: f64| format!("{:+.1} %", 100.0 * v);
+    for r in &s.replicas {
+        let (seed, off) = r.seed.map_or(("–".into(), "–".into()), |v| {
+            (num(v), pct(r.mean / v - 1.0))
+        });
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {seed} | {off} | {} |\n",
+            r.case,
+            r.level,
+            r.study,
+            r.runs,
+            r.metric,
+            num(r.mean),
+            num(r.sd),
+            num(r.standard_error),
+            r.change_from_coarser.map_or("–".into(), pct)
+        ));
+    }
+    if !s.replica_orders.is_empty() {
+        md.push_str(&format!(
+            "\nThe seed's orderings on the means: z is the difference over its standard error, \
+             positive where it agrees with the seed; an ordering holds or is reversed at \
+             |z| >= {}.\n\n| case | level | metric | seed | difference of the means | standard error | z | reading |\n|---|---|---|---|---|---|---|---|\n",
+            super::replicas::RESOLVED_Z
+        ));
+        for o in &s.replica_orders {
+            let rel = if o.kind == Kind::LessThan { "<" } else { ">" };
+            md.push_str(&format!(
+                "| {} | {} | {} | {rel} {} | {} | {} | {:.1} | {} |\n",
+                o.case,
+                o.level,
+                o.metric,
+                o.than_case,
+                num(o.difference),
+                num(o.standard_error),
+                o.z,
+                o.reading
+            ));
+        }
     }
     md
 }

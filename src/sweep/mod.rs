@@ -35,8 +35,9 @@ pub fn study_of(dir: &Path) -> Option<PathBuf> {
     Some(PathBuf::from(v.get("study")?.as_str()?))
 }
 
-/// The splat metrics `points.csv` carries.
-pub const METRICS: [&str; 7] = [
+/// The metrics `points.csv` carries: the run's particle radius, then the splat's.
+pub const METRICS: [&str; 8] = [
+    "particle_radius",
     "spread_factor",
     "spread_factor_max",
     "splat_diameter",
@@ -295,7 +296,15 @@ pub fn report(study: &Study, out: &Path) -> Result<(), String> {
                     .points
                     .first()
                     .is_some_and(|p| p.values.iter().any(|(k, _)| k == *h))
-                || ["Re", "We", "Ste", "spread_factor", "splash_fraction"].contains(&h.as_str())
+                || [
+                    "Re",
+                    "We",
+                    "Ste",
+                    "spread_factor",
+                    "spread_factor_max",
+                    "splash_fraction",
+                ]
+                .contains(&h.as_str())
                 || Correlation::ALL.iter().any(|c| format!("{c:?}") == **h)
         })
         .map(|(i, _)| i)
@@ -336,34 +345,33 @@ pub fn report(study: &Study, out: &Path) -> Result<(), String> {
         .map_err(|e| format!("{}: {e}", out.join("index.md").display()))
 }
 
-/// Where every point has the same Re, We and Ste (and there are two or more; a number
-/// without a value, Ste on a wall, counts as the same), the points
+/// Where every point has the same Re, We, Ste and particle radius (and there are two or
+/// more; a number without a value, Ste on a wall, counts as the same), the points
 /// are replicas of one impact that differ only in what the axes set (a shift of the
 /// droplet, say): the section giving the mean, the sample standard deviation and the range
-/// of the spread factor and the splash fraction over them, the scatter of a single run.
+/// of the spread factor, its maximum and the splash fraction over them, the scatter of a
+/// single run.
 /// Empty otherwise.
 fn replicas(
     records: &[csv::StringRecord],
     value: &dyn Fn(&csv::StringRecord, Option<usize>) -> f64,
     col: &dyn Fn(&str) -> Option<usize>,
 ) -> String {
-    let same = |name: &str| {
-        let v: Vec<f64> = records.iter().map(|r| value(r, col(name))).collect();
-        // A number the case has no value for (Ste on a wall) is the same at every point.
-        v.iter()
-            .all(|x| *x == v[0] || (x.is_nan() && v[0].is_nan()))
-    };
-    let re = records.first().map_or(f64::NAN, |r| value(r, col("Re")));
-    if records.len() < 2 || !re.is_finite() || !["Re", "We", "Ste"].iter().all(|n| same(n)) {
+    let numbers: Vec<[f64; 4]> = records
+        .iter()
+        .map(|r| ["Re", "We", "Ste", "particle_radius"].map(|n| value(r, col(n))))
+        .collect();
+    if !crate::report::replicas::same_impact(&numbers) {
         return String::new();
     }
     let mut md = format!(
-        "## Replicas\n\nEvery point has the same Re, We and Ste: the {} points differ only in \
+        "## Replicas\n\nEvery point has the same Re, We, Ste and particle radius: the {} points \
+         differ only in \
          what the axes set, and their spread is the scatter of a single run.\n\n\
          | metric | mean | standard deviation | min | max |\n|---|---|---|---|---|\n",
         records.len()
     );
-    for name in ["spread_factor", "splash_fraction"] {
+    for name in crate::report::replicas::METRICS {
         let v: Vec<f64> = records
             .iter()
             .map(|r| value(r, col(name)))
@@ -372,9 +380,7 @@ fn replicas(
         if v.len() < 2 {
             continue;
         }
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        let (mean, sd) = crate::report::replicas::mean_sd(&v);
         let (lo, hi) = v
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
