@@ -112,7 +112,14 @@ fn two_by_two_sweep_writes_a_row_per_point_and_shards_merge_to_the_same_table() 
         4,
         "{md}"
     );
-    for x in ["Re", "We", "Ste"] {
+    // Both axes take numbers that differ: a figure against each, shown in the report.
+    for x in ["diameter", "velocity"] {
+        assert!(
+            md.contains(&format!("figures/spread_factor_vs_{x}.png")),
+            "{md}"
+        );
+    }
+    for x in ["Re", "We", "Ste", "diameter", "velocity"] {
         let png = shards.join(format!("figures/spread_factor_vs_{x}.png"));
         assert!(
             std::fs::metadata(&png).unwrap().len() > 10_000,
@@ -190,7 +197,7 @@ fn replicas_report_the_scatter_of_a_single_run() {
 }
 
 /// The shipped scatter studies load: the seed's droplet on the 300 K and 900 K substrates
-/// at sixteen sideways shifts, coarse and paper; the resolution studies at five particle
+/// at sixteen sideways shifts at coarse and twelve at paper; the resolution studies at five particle
 /// radii from coarse's down, each point's own.
 #[test]
 fn shipped_scatter_studies_validate() {
@@ -216,7 +223,11 @@ fn shipped_scatter_studies_validate() {
         ] {
             let path = format!("cases/studies/scatter_{t}{suffix}.toml");
             let s = splat::sweep::load(Path::new(&path)).unwrap();
-            assert_eq!(s.points.len(), 16, "{path}");
+            assert_eq!(
+                s.points.len(),
+                if suffix.is_empty() { 16 } else { 12 },
+                "{path}"
+            );
             assert!(s.points.iter().all(|p| p.level == level), "{path}");
         }
     }

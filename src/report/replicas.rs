@@ -89,9 +89,8 @@ pub fn same_impact(numbers: &[[f64; 4]]) -> bool {
 
 /// The replica statistics of every study folder in `studies` that holds a `study.toml`
 /// with a `base` case and a `points.csv`, per level whose points are one impact repeated
-/// at one resolution,
-/// in level order (smoke, coarse, paper), then case, then folder name. Folders that are
-/// not replica studies are passed over.
+/// at one resolution, in level order (smoke, coarse, paper), then case, then folder name.
+/// Folders that are not replica studies are passed over.
 pub fn replica_stats(studies: &Path, paper: &Paper) -> Vec<ReplicaStat> {
     let Ok(entries) = std::fs::read_dir(studies) else {
         return Vec::new();

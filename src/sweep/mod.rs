@@ -286,6 +286,7 @@ pub fn report(study: &Study, out: &Path) -> Result<(), String> {
         )?;
         md += &format!("![spread factor against {label}](figures/spread_factor_vs_{x}.png)\n\n");
     }
+    md += &axis_figures(study, &records, &value, &col, &figures)?;
     // The points, line by line.
     let shown: Vec<usize> = header
         .iter()
@@ -343,6 +344,67 @@ pub fn report(study: &Study, out: &Path) -> Result<(), String> {
            contact angle 90 degrees.\n";
     crate::io::atomic::write_atomic(&out.join("index.md"), md.as_bytes())
         .map_err(|e| format!("{}: {e}", out.join("index.md").display()))
+}
+
+/// Per axis whose first key takes numbers that differ between the points (a particle
+/// radius, a shift, a temperature): the spread factor at the end and at its largest
+/// against that key's value, `figures/spread_factor_vs_<axis>.png`; returns their
+/// markdown.
+fn axis_figures(
+    study: &Study,
+    records: &[csv::StringRecord],
+    value: &dyn Fn(&csv::StringRecord, Option<usize>) -> f64,
+    col: &dyn Fn(&str) -> Option<usize>,
+    figures: &Path,
+) -> Result<String, String> {
+    let mut md = String::new();
+    for axis in &study.file.axes {
+        let Some(key) = axis.set.keys().next() else {
+            continue;
+        };
+        let mut xs: Vec<f64> = records.iter().map(|r| value(r, col(key))).collect();
+        if xs.iter().any(|x| !x.is_finite()) || xs.iter().all(|x| *x == xs[0]) {
+            continue;
+        }
+        // Shown in units of 10^e, e a multiple of 3, so the ticks read (0.32 um as 0.32e-6).
+        let top = xs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let e = 3 * (top.log10() / 3.0).floor() as i32;
+        let x_label = if e == 0 {
+            key.clone()
+        } else {
+            xs.iter_mut().for_each(|x| *x /= 10f64.powi(e));
+            format!("{key} [1e{e}]")
+        };
+        let line = |m: &str| -> Vec<(f64, f64)> {
+            records
+                .iter()
+                .zip(&xs)
+                .map(|(r, x)| (*x, value(r, col(m))))
+                .collect()
+        };
+        let name: String = axis
+            .name
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+            .collect();
+        crate::report::figures::scatter_chart(
+            &figures.join(format!("spread_factor_vs_{name}")),
+            &crate::report::figures::LineChart {
+                title: format!("Spread factor against {}", axis.name),
+                x_label: &x_label,
+                y_label: "spread factor xi",
+                lines: vec![
+                    ("at the end".into(), line("spread_factor")),
+                    ("at its largest".into(), line("spread_factor_max")),
+                ],
+                marks: Vec::new(),
+                log: false,
+            },
+            &[],
+        )?;
+        md += &format!("![spread factor against {name}](figures/spread_factor_vs_{name}.png)\n\n");
+    }
+    Ok(md)
 }
 
 /// Where every point has the same Re, We, Ste and particle radius (and there are two or
