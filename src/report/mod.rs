@@ -93,14 +93,13 @@ fn report_level(dir: &Path) -> Option<&'static str> {
 /// after a level alone.
 pub fn levels_beside(dir: &Path) -> Vec<(String, PathBuf, Runs)> {
     let parent = dir.parent().map(Path::to_path_buf).unwrap_or_default();
-    let own = dir.file_name().map(|n| n.to_string_lossy().into_owned());
     let singles = |d: &Path| -> BTreeMap<_, _> {
         runs(d)
             .into_iter()
             .filter(|(_, m)| write::single(m))
             .collect()
     };
-    if report_level(dir).is_none() {
+    let Some(own) = report_level(dir) else {
         // A folder not named after a level stands alone.
         let r = singles(dir);
         return if r.is_empty() {
@@ -108,11 +107,11 @@ pub fn levels_beside(dir: &Path) -> Vec<(String, PathBuf, Runs)> {
         } else {
             vec![("this folder".to_string(), dir.to_path_buf(), r)]
         };
-    }
+    };
     LEVELS
         .into_iter()
         .filter_map(|level| {
-            let d = if own.as_deref() == Some(level) {
+            let d = if level == own {
                 dir.to_path_buf()
             } else {
                 parent.join(level)

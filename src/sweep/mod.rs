@@ -412,8 +412,7 @@ fn axis_figures(
 /// are replicas of one impact that differ only in what the axes set (a shift of the
 /// droplet, say): the section giving the mean, the sample standard deviation and the range
 /// of the spread factor, its maximum and the splash fraction over them, the scatter of a
-/// single run.
-/// Empty otherwise.
+/// single run. Empty otherwise.
 fn replicas(
     records: &[csv::StringRecord],
     value: &dyn Fn(&csv::StringRecord, Option<usize>) -> f64,
@@ -428,8 +427,7 @@ fn replicas(
     }
     let mut md = format!(
         "## Replicas\n\nEvery point has the same Re, We, Ste and particle radius: the {} points \
-         differ only in \
-         what the axes set, and their spread is the scatter of a single run.\n\n\
+         differ only in what the axes set, and their spread is the scatter of a single run.\n\n\
          | metric | mean | standard deviation | min | max |\n|---|---|---|---|---|\n",
         records.len()
     );
