@@ -536,6 +536,20 @@ fn report_exit(opts: &splat::report::ReportOptions) -> ExitCode {
             Err(e) => fail(2, &format!("report: {e}")),
         };
     }
+    // A study's table whose study file cannot be found is not rendered as a reproduction
+    // over its index.md.
+    if splat::sweep::is_study_folder(&opts.dir) {
+        return fail(
+            2,
+            &format!(
+                "report: {}: a study's folder without its {} and with no study file of the same \
+                 text in cases/studies/ (run from the repository root, or restore {})",
+                opts.dir.display(),
+                splat::sweep::SWEEP_FILE,
+                opts.dir.join(splat::sweep::SWEEP_FILE).display()
+            ),
+        );
+    }
     match splat::report::render(opts) {
         Err(e) => fail(2, &format!("report: {e}")),
         Ok(s) => {

@@ -1,5 +1,6 @@
 //! `splat sweep`: a 2 x 2 study at the smoke level, shards that merge into the same
-//! `points.csv` as one run, and an axis that names no case key rejected by name.
+//! `points.csv` as one run, a study rendered again without its run folders, and an axis
+//! that names no case key rejected by name.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -35,6 +36,15 @@ fn sweep(study: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
         .arg(out)
         .args(["--no-frames", "--threads", "1"])
         .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// `splat report DIR`.
+fn report(dir: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_splat"))
+        .arg("report")
+        .arg(dir)
         .output()
         .unwrap()
 }
@@ -93,11 +103,7 @@ fn two_by_two_sweep_writes_a_row_per_point_and_shards_merge_to_the_same_table() 
     let b = std::fs::read(shards.join("points.csv")).unwrap();
     assert_eq!(a, b);
     // `splat report` on the sharded folder renders the sweep's report and the same table.
-    let o = Command::new(env!("CARGO_BIN_EXE_splat"))
-        .arg("report")
-        .arg(&shards)
-        .output()
-        .unwrap();
+    let o = report(&shards);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read(shards.join("points.csv")).unwrap(), a);
     let md = std::fs::read_to_string(shards.join("index.md")).unwrap();
@@ -132,6 +138,16 @@ fn two_by_two_sweep_writes_a_row_per_point_and_shards_merge_to_the_same_table() 
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("p003: finished earlier, kept"));
     assert_eq!(std::fs::read(whole.join("points.csv")).unwrap(), a);
+    // A study kept without its run folders (as committed) renders from its points.csv,
+    // which stays as it was.
+    for k in 0..4 {
+        std::fs::remove_dir_all(shards.join(format!("p00{k}"))).unwrap();
+    }
+    let o = report(&shards);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(shards.join("points.csv")).unwrap(), a);
+    let md = std::fs::read_to_string(shards.join("index.md")).unwrap();
+    assert!(md.contains("4 of 4 points"), "{md}");
 }
 
 #[test]
@@ -216,7 +232,7 @@ fn shipped_scatter_studies_validate() {
         );
         assert!(radii.windows(2).all(|w| w[1] < w[0]), "{path}: {radii:?}");
     }
-    for t in ["300K", "900K"] {
+    for t in ["300K", "900K", "flat_wall", "grit_wall"] {
         for (suffix, level) in [
             ("", splat::case::Level::Coarse),
             ("_paper", splat::case::Level::Paper),
@@ -229,8 +245,58 @@ fn shipped_scatter_studies_validate() {
                 "{path}"
             );
             assert!(s.points.iter().all(|p| p.level == level), "{path}");
+            // A shift of the droplet is the only axis.
+            assert!(
+                s.points
+                    .iter()
+                    .all(|p| p.values.len() == 1 && p.values[0].0 == "fluid[0].center[0]"),
+                "{path}"
+            );
         }
     }
+    let shipped = std::fs::read_dir("cases/studies")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.starts_with("scatter_"))
+        .count();
+    assert_eq!(shipped, 8, "every replica study is checked above");
+}
+
+/// A committed study's folder (its study.toml and points.csv, no sweep.json, no run
+/// folders) renders from the shipped study of the same text; with another text it is
+/// refused, and its index.md is left alone.
+#[test]
+fn a_committed_study_folder_renders_from_its_shipped_study() {
+    let dir = scratch("committed");
+    std::fs::copy("cases/studies/scatter_300K.toml", dir.join("study.toml")).unwrap();
+    std::fs::copy(
+        "reports/studies/scatter_300K/points.csv",
+        dir.join("points.csv"),
+    )
+    .unwrap();
+    let o = report(&dir);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    assert!(
+        md.starts_with("# Study scatter_300K") && md.contains("16 of 16 points"),
+        "{md}"
+    );
+    assert!(md.contains("## Replicas"), "{md}");
+    std::fs::write(dir.join("index.md"), "kept").unwrap();
+    let changed = std::fs::read_to_string(dir.join("study.toml")).unwrap() + "# edited\n";
+    std::fs::write(dir.join("study.toml"), changed).unwrap();
+    let o = report(&dir);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("sweep.json") && err.contains("cases/studies"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("index.md")).unwrap(),
+        "kept"
+    );
+    assert!(!dir.join("summary.json").exists());
 }
 
 /// The shipped study loads: 4 diameters x 4 speeds at the coarse level, every point's

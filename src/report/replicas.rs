@@ -11,8 +11,17 @@ use serde::Serialize;
 
 use super::reference::{Kind, Paper};
 
-/// The metrics summarised over replicas.
-pub const METRICS: [&str; 3] = ["spread_factor", "spread_factor_max", "splash_fraction"];
+/// The metrics summarised over replicas (a metric a case does not have, the undercut fill
+/// of a flat surface, is passed over).
+pub const METRICS: [&str; 7] = [
+    "spread_factor",
+    "spread_factor_max",
+    "splash_fraction",
+    "outline_circularity",
+    "spread_end_time",
+    "max_interface_temperature",
+    "undercut_fill",
+];
 
 /// How far apart two means must be, in standard errors of their difference, for an
 /// ordering to read as held (or reversed).
@@ -320,6 +329,30 @@ kind = "less_than"
         assert!(!same_impact(&[[1.0, 2.0, 3.0, 4.0], [1.0, 2.0, 3.0, 5.0]]));
         assert!(!same_impact(&[[1.0, 2.0, 3.0, 4.0]]));
         assert!(!same_impact(&[[nan, 2.0, 3.0, 4.0], [nan, 2.0, 3.0, 4.0]]));
+    }
+
+    /// The outline and the end of spreading are summarised as the spread factor is; a
+    /// metric without values (the undercut fill of a flat wall) gives no row.
+    #[test]
+    fn replicas_summarise_outline_and_end_of_spreading() {
+        let root = std::env::temp_dir().join(format!("splat-replica-m-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let d = root.join("flat");
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("study.toml"), "base = \"../paper/flat.toml\"\n").unwrap();
+        std::fs::write(
+            d.join("points.csv"),
+            "point,level,Re,We,Ste,particle_radius,outline_circularity,spread_end_time,undercut_fill\n\
+             p000,coarse,600,8888,,8e-7,0.6,2e-7,\np001,coarse,600,8888,,8e-7,0.8,4e-7,\n",
+        )
+        .unwrap();
+        let stats = replica_stats(&root, &paper());
+        let metrics: Vec<_> = stats.iter().map(|s| s.metric.as_str()).collect();
+        assert_eq!(metrics, ["outline_circularity", "spread_end_time"]);
+        assert!((stats[0].mean - 0.7).abs() < 1e-12);
+        assert!((stats[1].mean - 3e-7).abs() < 1e-18);
+        assert!((stats[1].sd - 2f64.sqrt() * 1e-7).abs() < 1e-18);
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     /// Two replica studies at the report's level give their cases' statistics, the seed's

@@ -28,23 +28,48 @@ pub struct SweepOptions {
 /// The file in a sweep's folder that names its study (the path as given to `splat sweep`).
 pub const SWEEP_FILE: &str = "sweep.json";
 
-/// The study of the sweep folder `dir`, if it is one.
+/// The study of the sweep folder `dir`, if it is one: the path its `sweep.json` names, or,
+/// for a folder kept without it (as `reports/studies/` commits them), the shipped study
+/// `cases/studies/<name>.toml` (from the working directory) whose text is the folder's
+/// `study.toml`.
 pub fn study_of(dir: &Path) -> Option<PathBuf> {
-    let text = std::fs::read_to_string(dir.join(SWEEP_FILE)).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    Some(PathBuf::from(v.get("study")?.as_str()?))
+    let linked = || -> Option<PathBuf> {
+        let text = std::fs::read_to_string(dir.join(SWEEP_FILE)).ok()?;
+        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+        Some(PathBuf::from(v.get("study")?.as_str()?))
+    };
+    linked().or_else(|| {
+        let copy = std::fs::read_to_string(dir.join("study.toml")).ok()?;
+        let table: toml::Table = toml::from_str(&copy).ok()?;
+        let name = table.get("name")?.as_str()?;
+        let plain = name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+        let shipped = Path::new("cases/studies").join(format!("{name}.toml"));
+        (plain && std::fs::read_to_string(&shipped).ok()? == copy).then_some(shipped)
+    })
+}
+
+/// Whether `dir` holds a study's table (`study.toml` and `points.csv`), so that it is no
+/// reproduction's folder.
+pub fn is_study_folder(dir: &Path) -> bool {
+    dir.join("study.toml").is_file() && dir.join("points.csv").is_file()
 }
 
 /// The metrics `points.csv` carries: the run's particle radius, then the splat's.
-pub const METRICS: [&str; 8] = [
+pub const METRICS: [&str; 12] = [
     "particle_radius",
     "spread_factor",
     "spread_factor_max",
+    "deposit_spread_factor",
     "splat_diameter",
     "splash_fraction",
     "spread_end_time",
+    "spread_end_time_from_contact",
     "max_interface_temperature",
     "solid_fraction",
+    "outline_circularity",
+    "undercut_fill",
 ];
 
 /// The numbers of the first droplet of `case` on its first substrate (or held wall); None
@@ -163,8 +188,23 @@ pub fn sweep(
 }
 
 /// Writes `<out>/points.csv` from every finished point in `out` (all shards'), in matrix
-/// order; returns the rows written.
+/// order; returns the rows written. Where no point's run folder is left but a points.csv
+/// with rows is (a committed study kept without its runs), that file stands and its rows
+/// are counted: rendering never empties it.
 pub fn write_points(study: &Study, out: &Path) -> Result<usize, String> {
+    let finished = study
+        .points
+        .iter()
+        .filter(|p| out.join(&p.id).join("metrics.json").exists())
+        .count();
+    if finished == 0 {
+        let kept = csv::Reader::from_path(out.join("points.csv"))
+            .map(|mut r| r.records().filter(Result::is_ok).count())
+            .unwrap_or(0);
+        if kept > 0 {
+            return Ok(kept);
+        }
+    }
     let keys: Vec<String> = study.points.first().map_or(Vec::new(), |p| {
         p.values.iter().map(|(k, _)| k.clone()).collect()
     });
