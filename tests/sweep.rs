@@ -232,11 +232,14 @@ fn shipped_scatter_studies_validate() {
         );
         assert!(radii.windows(2).all(|w| w[1] < w[0]), "{path}: {radii:?}");
     }
-    for t in ["300K", "900K", "flat_wall", "grit_wall"] {
-        for (suffix, level) in [
+    // The grit-blasted substrate's paper run takes about 28 min: no paper replicas.
+    for t in ["300K", "900K", "flat_wall", "grit_wall", "grit_substrate"] {
+        let levels = [
             ("", splat::case::Level::Coarse),
             ("_paper", splat::case::Level::Paper),
-        ] {
+        ];
+        let twin = t != "grit_substrate";
+        for (suffix, level) in levels.into_iter().take(if twin { 2 } else { 1 }) {
             let path = format!("cases/studies/scatter_{t}{suffix}.toml");
             let s = splat::sweep::load(Path::new(&path)).unwrap();
             assert_eq!(
@@ -259,7 +262,7 @@ fn shipped_scatter_studies_validate() {
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter(|n| n.starts_with("scatter_"))
         .count();
-    assert_eq!(shipped, 8, "every replica study is checked above");
+    assert_eq!(shipped, 9, "every replica study is checked above");
 }
 
 /// A committed study's folder (its study.toml and points.csv, no sweep.json, no run

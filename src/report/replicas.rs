@@ -68,8 +68,12 @@ pub struct ReplicaOrder {
     pub reading: String,
 }
 
-/// Mean and sample standard deviation (sd NaN below two values).
+/// Mean and sample standard deviation (sd NaN below two values; values all the same give
+/// that value and 0, without the rounding of the sum).
 pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    if v.len() >= 2 && v.iter().all(|x| *x == v[0]) {
+        return (v[0], 0.0);
+    }
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
     let sd = if v.len() < 2 {
@@ -318,6 +322,8 @@ kind = "less_than"
         assert_eq!(m, 2.5);
         assert!((s - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
         assert!(mean_sd(&[1.0]).1.is_nan());
+        // Output times that all agree: exactly that time, no rounding noise.
+        assert_eq!(mean_sd(&[2e-7; 12]), (2e-7, 0.0));
     }
 
     #[test]
