@@ -46,6 +46,9 @@ pub struct Summary {
     /// scatter per level, and the seed's orderings read on the means (no verdict).
     pub replicas: Vec<replicas::ReplicaStat>,
     pub replica_orders: Vec<replicas::ReplicaOrder>,
+    /// The level DIR is named after (its replica rows stand beside the verdicts).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub level: Option<String>,
     /// Figures written, relative to DIR.
     pub figures: Vec<String>,
     /// The figures that stand beside the seed's Figs. 3 to 7.
@@ -287,6 +290,7 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         convergence,
         replicas,
         replica_orders,
+        level: report_level(&opts.dir).map(String::from),
         figures,
         seed_figures,
         pass,

@@ -299,17 +299,18 @@ pub fn tables(s: &Summary, paper: &Paper, sig: usize) -> String {
     let secs = |v: Option<f64>| v.map_or("missing".into(), |t| format!("{} s", num(t)));
     let mut md = String::new();
     md.push_str("## The seed's statements against splat\n\n");
-    md.push_str("Calibrated rows are the value a case key was fitted to; every other row is splat's prediction.\n\n");
-    md.push_str("| case | metric | seed | splat | comparison | verdict | basis | unit | where in the seed |\n|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("Calibrated rows are the value a case key was fitted to; every other row is splat's prediction. The verdicts are single runs; where a replica study beside this folder holds the case at this level, \"on the replica means\" gives the mean ± standard error over its runs, or how the seed's ordering reads on the means (no verdict; see \"The scatter of a single run\").\n\n");
+    md.push_str("| case | metric | seed | splat | comparison | verdict | on the replica means | basis | unit | where in the seed |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for c in &s.comparisons {
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             c.case,
             c.metric,
             opt(c.reference),
             opt(c.value),
             kind(c),
             verdict(c),
+            on_means(s, c, sig),
             c.calibrated_by
                 .as_ref()
                 .map_or("predicted".to_string(), |k| format!("calibrated ({k})")),
@@ -375,6 +376,35 @@ pub fn tables(s: &Summary, paper: &Paper, sig: usize) -> String {
         md.push_str(&format!("| {k} | {v} |\n"));
     }
     md
+}
+
+/// A comparison read on the replica means at the report's level: the case's mean ± its
+/// standard error and the runs, or for an ordering between two cases its reading and z;
+/// "–" without replicas.
+fn on_means(s: &Summary, c: &Comparison, sig: usize) -> String {
+    let Some(level) = s.level.as_deref() else {
+        return "–".into();
+    };
+    if let Some(than) = &c.than_case {
+        return s
+            .replica_orders
+            .iter()
+            .find(|o| {
+                o.level == level && o.case == c.case && &o.than_case == than && o.metric == c.metric
+            })
+            .map_or("–".into(), |o| format!("{} (z = {:.1})", o.reading, o.z));
+    }
+    s.replicas
+        .iter()
+        .find(|r| r.level == level && r.case == c.case && r.metric == c.metric)
+        .map_or("–".into(), |r| {
+            format!(
+                "{} ± {} ({} runs)",
+                num_sig(r.mean, sig),
+                num_sig(r.standard_error, sig),
+                r.runs
+            )
+        })
 }
 
 /// The replica studies' scatter and the seed's orderings on their means; empty without
@@ -682,5 +712,81 @@ mod tests {
         assert_eq!(num_sig(2.0912, 2), "2.1");
         assert_eq!(num_sig(1371.3, 2), "1400");
         assert_eq!(num_sig(0.0076, 2), "0.0076");
+    }
+
+    /// A comparison reads on the replica means of the report's own level: a case's mean or
+    /// an ordering's reading; "–" at another level, for another metric or without a level.
+    #[test]
+    fn comparisons_read_on_the_replica_means_of_their_level() {
+        use super::super::replicas::{ReplicaOrder, ReplicaStat};
+        let stat = |level: &str, mean: f64| ReplicaStat {
+            case: "hot".into(),
+            study: "s".into(),
+            level: level.into(),
+            metric: "spread_factor".into(),
+            runs: 12,
+            mean,
+            sd: 0.04,
+            standard_error: 0.0115,
+            seed: Some(2.18),
+            change_from_coarser: None,
+        };
+        let comparison = |than: Option<&str>, metric: &str| Comparison {
+            case: "hot".into(),
+            metric: metric.into(),
+            value: Some(2.2),
+            reference: Some(2.18),
+            tolerance: 0.1,
+            kind: if than.is_some() {
+                Kind::GreaterThan
+            } else {
+                Kind::Equal
+            },
+            pass: Some(true),
+            unit: "1".into(),
+            source: "s".into(),
+            than_case: than.map(String::from),
+            calibrated_by: None,
+        };
+        let mut s = Summary {
+            commit: "c".into(),
+            machine: "m".into(),
+            levels: Default::default(),
+            comparisons: Vec::new(),
+            estimates: Vec::new(),
+            verification: Vec::new(),
+            convergence: Vec::new(),
+            replicas: vec![stat("coarse", 2.1), stat("paper", 2.257)],
+            replica_orders: vec![ReplicaOrder {
+                level: "paper".into(),
+                case: "hot".into(),
+                than_case: "cold".into(),
+                metric: "spread_factor".into(),
+                kind: Kind::GreaterThan,
+                difference: 0.064,
+                standard_error: 0.0178,
+                z: 3.6,
+                reading: "holds".into(),
+            }],
+            level: Some("paper".into()),
+            figures: Vec::new(),
+            seed_figures: Vec::new(),
+            pass: true,
+        };
+        let xi = comparison(None, "spread_factor");
+        assert_eq!(on_means(&s, &xi, 4), "2.257 ± 0.01150 (12 runs)");
+        assert_eq!(
+            on_means(&s, &comparison(Some("cold"), "spread_factor"), 4),
+            "holds (z = 3.6)"
+        );
+        assert_eq!(
+            on_means(&s, &comparison(Some("warm"), "spread_factor"), 4),
+            "–"
+        );
+        assert_eq!(on_means(&s, &comparison(None, "splash_fraction"), 4), "–");
+        s.level = Some("coarse".into());
+        assert_eq!(on_means(&s, &xi, 4), "2.100 ± 0.01150 (12 runs)");
+        s.level = None;
+        assert_eq!(on_means(&s, &xi, 4), "–");
     }
 }
