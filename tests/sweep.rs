@@ -233,13 +233,15 @@ fn shipped_scatter_studies_validate() {
         assert!(radii.windows(2).all(|w| w[1] < w[0]), "{path}: {radii:?}");
     }
     // The grit-blasted substrate's paper run takes about 28 min: no paper replicas.
+    let coarse = ("", splat::case::Level::Coarse);
+    let paper = ("_paper", splat::case::Level::Paper);
     for t in ["300K", "900K", "flat_wall", "grit_wall", "grit_substrate"] {
-        let levels = [
-            ("", splat::case::Level::Coarse),
-            ("_paper", splat::case::Level::Paper),
-        ];
-        let twin = t != "grit_substrate";
-        for (suffix, level) in levels.into_iter().take(if twin { 2 } else { 1 }) {
+        let levels = if t == "grit_substrate" {
+            vec![coarse]
+        } else {
+            vec![coarse, paper]
+        };
+        for (suffix, level) in levels {
             let path = format!("cases/studies/scatter_{t}{suffix}.toml");
             let s = splat::sweep::load(Path::new(&path)).unwrap();
             assert_eq!(

@@ -68,20 +68,21 @@ pub struct ReplicaOrder {
     pub reading: String,
 }
 
-/// Mean and sample standard deviation (sd NaN below two values; values all the same give
-/// that value and 0, without the rounding of the sum).
+/// Mean and sample standard deviation (sd NaN below two values), summed as offsets from
+/// the first value, so that equal values give exactly that value and 0 (output times
+/// that all agree carry no rounding noise).
 pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    if v.len() >= 2 && v.iter().all(|x| *x == v[0]) {
-        return (v[0], 0.0);
-    }
+    let Some(&k) = v.first() else {
+        return (f64::NAN, f64::NAN);
+    };
     let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
+    let offset = v.iter().map(|x| x - k).sum::<f64>() / n;
     let sd = if v.len() < 2 {
         f64::NAN
     } else {
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        (v.iter().map(|x| (x - k - offset).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
     };
-    (mean, sd)
+    (k + offset, sd)
 }
 
 /// Whether points with these (Re, We, Ste, particle radius) are one impact repeated at one
