@@ -555,10 +555,24 @@ fn report_exit(opts: &splat::report::ReportOptions) -> ExitCode {
         Ok(s) => {
             let all = s.comparisons.iter().chain(&s.verification);
             let failed = all.clone().filter(|c| c.pass == Some(false)).count();
+            let judged = all.clone().filter(|c| !c.not_run).count();
+            let left_out = if s.not_run.is_empty() {
+                String::new()
+            } else {
+                let rows = all.clone().filter(|c| c.not_run).count();
+                format!(
+                    "; {rows} {} not run here ({})",
+                    if rows == 1 {
+                        "row's case"
+                    } else {
+                        "rows' cases"
+                    },
+                    s.not_run.join(", ")
+                )
+            };
             println!(
-                "report: {} of {} comparisons pass; {}",
-                all.count() - failed,
-                s.comparisons.len() + s.verification.len(),
+                "report: {} of {judged} comparisons pass{left_out}; {}",
+                judged - failed,
                 opts.dir.join("index.html").display()
             );
             if failed > 0 {

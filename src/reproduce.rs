@@ -138,10 +138,12 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
             (opts.level, opts.out.clone())
         };
         eprintln!("[{}/{}] {name} ({level})", i + 1, files.len());
+        let mut folder = out.join(&name);
         let result = load_case(file)
             .map_err(|e| e.to_string())
             .and_then(|case| {
                 let dir = out.join(&case.name);
+                folder = dir.clone();
                 let finished = dir.join("metrics.json").exists();
                 let saved = !crate::checkpoint::list(&dir.join("checkpoints")).is_empty();
                 if opts.resume && finished && !saved {
@@ -162,6 +164,11 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
                 run(&case, &ro).map_err(|e| e.to_string())
             })
             .map(|s| summary(&s.metrics));
+        match &result {
+            Err(e) => record_failure(&folder, e),
+            // A resumed case that had failed before.
+            Ok(_) => drop(std::fs::remove_file(folder.join(FAILED_FILE))),
+        }
         outcomes.push((name, result));
         if crate::interrupt::requested() {
             return Err(format!(
@@ -173,6 +180,21 @@ pub fn reproduce(opts: &ReproduceOptions) -> Result<Vec<CaseOutcome>, String> {
     }
     Ok(outcomes)
 }
+
+/// Leaves `failed.txt` with the error in a failed case's folder, so that its report rows
+/// fail instead of reading as a case left out of the reproduction. Best effort: the error
+/// is printed as well.
+fn record_failure(dir: &Path, error: &str) {
+    let written = std::fs::create_dir_all(dir).and_then(|_| {
+        crate::io::atomic::write_atomic(&dir.join(FAILED_FILE), format!("{error}\n").as_bytes())
+    });
+    if let Err(e) = written {
+        eprintln!("{}: cannot record the failure: {e}", dir.display());
+    }
+}
+
+/// The file a failed case leaves in its folder.
+pub const FAILED_FILE: &str = "failed.txt";
 
 /// The one-line summary of a finished case.
 fn summary(m: &std::collections::BTreeMap<String, f64>) -> String {

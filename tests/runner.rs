@@ -1256,7 +1256,10 @@ fn report_compares_every_entry(out: &Path, o: &std::process::Output) {
         ] {
             assert!(c.get(k).is_some(), "{k} missing in {c}");
         }
+        // Every case ran, so every row has a verdict.
+        assert!(c.get("not_run").is_none(), "{c}");
     }
+    assert!(summary.get("not_run").is_none());
     let verification = summary["verification"].as_array().unwrap();
     let analytic: toml::Table =
         toml::from_str(&std::fs::read_to_string("reference/analytic.toml").unwrap()).unwrap();
@@ -1438,4 +1441,86 @@ fn collapsed_time_step_stops_the_run_with_a_diagnosis() {
         assert!(err.contains(part), "{part:?} not in {err}");
     }
     assert!(!dir.join("out/metrics.json").exists());
+}
+
+/// A report over a reproduction that left cases out (`--only`): their rows read "not run"
+/// with no verdict and do not count against it, while a case whose run failed (its folder
+/// holds `failed.txt`, which `splat reproduce` leaves, and no metrics) fails its rows.
+#[test]
+fn rows_of_cases_left_out_read_not_run_and_failed_runs_fail() {
+    let out = scratch("not-run");
+    let cases = out.join("cases");
+    std::fs::create_dir_all(&cases).unwrap();
+    std::fs::write(
+        cases.join("broken.toml"),
+        "name = \"broken\"\nend_time = -1.0\n",
+    )
+    .unwrap();
+    let o = splat()
+        .args([
+            "reproduce",
+            "--level",
+            "smoke",
+            "--no-verification",
+            "--no-frames",
+        ])
+        .arg("--cases")
+        .arg(&cases)
+        .arg("--out")
+        .arg(out.join("runs"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let failed = std::fs::read_to_string(out.join("runs/broken/failed.txt")).unwrap();
+    assert!(failed.contains("broken.toml"), "{failed}");
+
+    // One case with its metrics, one failed run, the rest left out.
+    let dir = out.join("report");
+    std::fs::create_dir_all(dir.join("flat_wall")).unwrap();
+    std::fs::create_dir_all(dir.join("grit_wall")).unwrap();
+    std::fs::write(
+        dir.join("flat_wall/metrics.json"),
+        r#"{"spread_factor": 1.9, "spread_end_time": 1.1e-6, "outline_circularity": 0.9}"#,
+    )
+    .unwrap();
+    std::fs::write(dir.join("grit_wall/failed.txt"), "the run failed\n").unwrap();
+    let o = splat().arg("report").arg(&dir).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("cases not run here (preheated_300K"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let row = |case: &str, metric: &str| {
+        summary["comparisons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["case"] == case && c["metric"] == metric && c["than_case"].is_null())
+            .cloned()
+            .unwrap()
+    };
+    let flat = row("flat_wall", "spread_end_time");
+    assert_eq!(flat["pass"].as_bool(), Some(true), "{flat}");
+    let grit = row("grit_wall", "spread_end_time");
+    assert_eq!(grit["pass"].as_bool(), Some(false), "{grit}");
+    assert!(grit.get("not_run").is_none(), "{grit}");
+    let left = row("buildup_20", "coating_porosity");
+    assert!(left["pass"].is_null() && left["not_run"] == true, "{left}");
+    let not_run = summary["not_run"].as_array().unwrap();
+    assert!(not_run.iter().any(|c| c == "buildup_20"), "{summary}");
+    assert!(!not_run.iter().any(|c| c == "grit_wall" || c == "flat_wall"));
+    let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    assert!(
+        md.contains("| buildup_20 | coating_porosity | 0 | – | > | not run |"),
+        "{md}"
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }

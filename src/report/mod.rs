@@ -53,7 +53,11 @@ pub struct Summary {
     pub figures: Vec<String>,
     /// The figures that stand beside the seed's Figs. 3 to 7.
     pub seed_figures: Vec<seed_figures::SeedFigure>,
-    /// Whether every comparison and verification passed.
+    /// The cases of the seed's rows with no run folder here (left out of this reproduction):
+    /// their rows have no verdict.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub not_run: Vec<String>,
+    /// Whether every comparison and verification that ran passed.
     pub pass: bool,
 }
 
@@ -254,7 +258,21 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
     let get_any = |case: &str, metric: &str, level: Option<&str>| -> Option<f64> {
         get(case, metric, level).or_else(|| get_v(case, metric, level))
     };
-    let comparisons = reference::compare_paper(&paper, &get);
+    // A case left out of this reproduction has no folder; a failed run leaves one.
+    let ran = |case: &str| opts.dir.join(case).is_dir();
+    let comparisons = reference::compare_paper(&paper, &get, &ran);
+    let mut not_run: Vec<String> = Vec::new();
+    for e in paper
+        .entry
+        .iter()
+        .filter(|e| e.level.as_deref() != Some("paper"))
+    {
+        for case in std::iter::once(&e.case).chain(&e.than_case) {
+            if !ran(case) && !not_run.contains(case) {
+                not_run.push(case.clone());
+            }
+        }
+    }
     let estimates = reference::compare_estimates(&analytic, &get_any);
     let verif: Vec<Comparison> = reference::compare_verification(&analytic, &get_v)
         .into_iter()
@@ -263,11 +281,17 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
     let figures = write::figures(&opts.dir, &cases, &verification)?;
     let seed_figures = seed_figures::seed_figures(&opts.dir, &cases)?;
     let convergence = level_rows(&opts.dir);
-    let replicas = report_level(&opts.dir).map_or_else(Vec::new, |_| {
-        let studies = opts.dir.parent().unwrap_or(Path::new("")).join("studies");
-        replicas::replica_stats(&studies, &paper)
+    let studies = opts.dir.parent().unwrap_or(Path::new("")).join("studies");
+    let replicas = report_level(&opts.dir).map_or_else(Vec::new, |level| {
+        let mut stats = replicas::replica_stats(&studies, &paper);
+        replicas::mark_report_runs(&mut stats, &studies, level, &cases);
+        stats
     });
     let replica_orders = replicas::orders(&replicas, &paper);
+    let mut comparisons = comparisons;
+    if let Some(level) = report_level(&opts.dir) {
+        replicas::judge_on_means(&mut comparisons, &replicas, &replica_orders, level);
+    }
     let levels = cases
         .iter()
         .chain(verification.iter())
@@ -293,6 +317,7 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         level: report_level(&opts.dir).map(String::from),
         figures,
         seed_figures,
+        not_run,
         pass,
     };
     write::documents(&opts.dir, &summary, &paper)?;

@@ -109,8 +109,20 @@ pub struct Comparison {
     /// Relative tolerance.
     pub tolerance: f64,
     pub kind: Kind,
-    /// None for estimates.
+    /// None for estimates and for rows whose case did not run here.
     pub pass: Option<bool>,
+    /// The case (or the other case of a `than_case` comparison) has no run folder here: it
+    /// was left out of this reproduction (`--only`, `--shard`), so the row has no verdict.
+    /// A folder without the metric (a failed or unfinished run) fails instead.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub not_run: bool,
+    /// What the verdict was read on when not the single run: "mean of N runs" or "means of
+    /// N and M runs" (the replica studies that hold this report's run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub verdict_on: Option<String>,
+    /// The single run's verdict, where the verdict was read on the replica means.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub single_run_pass: Option<bool>,
     pub unit: String,
     /// Where the reference stands (seed section, or the analytic source).
     pub source: String,
@@ -139,8 +151,9 @@ pub fn verdict(kind: Kind, value: f64, reference: f64, tol: f64) -> Option<bool>
 /// Metric lookup: `get(case, metric, level)`.
 pub type Lookup<'a> = dyn Fn(&str, &str, Option<&str>) -> Option<f64> + 'a;
 
-/// Every paper entry compared.
-pub fn compare_paper(paper: &Paper, get: &Lookup) -> Vec<Comparison> {
+/// Every paper entry compared; `ran(case)` says whether the case has a run folder (rows
+/// counted from the case files, `level = "paper"`, need none).
+pub fn compare_paper(paper: &Paper, get: &Lookup, ran: &dyn Fn(&str) -> bool) -> Vec<Comparison> {
     paper
         .entry
         .iter()
@@ -154,7 +167,11 @@ pub fn compare_paper(paper: &Paper, get: &Lookup) -> Vec<Comparison> {
                 Some(c) => get(c, &e.metric, e.level.as_deref()),
                 None => e.value,
             };
+            let counted = e.level.as_deref() == Some("paper");
+            let not_run =
+                !counted && (!ran(&e.case) || e.than_case.as_deref().is_some_and(|c| !ran(c)));
             let pass = match (value, reference) {
+                _ if not_run => None,
                 (Some(v), Some(r)) if v.is_finite() && r.is_finite() => verdict(e.kind, v, r, tol),
                 _ => Some(false),
             };
@@ -166,6 +183,9 @@ pub fn compare_paper(paper: &Paper, get: &Lookup) -> Vec<Comparison> {
                 tolerance: tol,
                 kind: e.kind,
                 pass,
+                not_run,
+                verdict_on: counted.then(|| "the case file (splat check)".to_string()),
+                single_run_pass: None,
                 unit: e.unit.clone(),
                 source: e.location.clone(),
                 than_case: e.than_case.clone(),
@@ -188,6 +208,9 @@ pub fn compare_estimates(analytic: &Analytic, get: &Lookup) -> Vec<Comparison> {
             tolerance: 0.0,
             kind: Kind::Estimate,
             pass: None,
+            not_run: false,
+            verdict_on: None,
+            single_run_pass: None,
             unit: e.unit.clone(),
             source: format!("{} (assumes {})", e.source, e.assumes),
             than_case: None,
@@ -211,6 +234,9 @@ pub fn compare_verification(analytic: &Analytic, get: &Lookup) -> Vec<Comparison
                 tolerance: 0.0,
                 kind: c.kind,
                 pass: Some(value.is_some_and(|v| verdict(c.kind, v, c.value, 0.0) == Some(true))),
+                not_run: false,
+                verdict_on: None,
+                single_run_pass: None,
                 unit: "1".into(),
                 source: c.against.clone(),
                 than_case: None,
@@ -250,6 +276,44 @@ pub fn recompute(e: &Estimate) -> Option<f64> {
     }
 }
 
+/// A paper reference for tests: "hot" equal to 2.2 within 10 %, above "cold" in spread
+/// factor and below it in splash.
+#[cfg(test)]
+pub(crate) fn fixture_paper() -> Paper {
+    toml::from_str(
+        r#"
+[tolerances.spread]
+relative = 0.1
+reason = "r"
+[[entry]]
+case = "hot"
+metric = "spread_factor"
+value = 2.2
+unit = "1"
+where = "w"
+tolerance = "spread"
+kind = "equal"
+[[entry]]
+case = "hot"
+metric = "spread_factor"
+than_case = "cold"
+unit = "1"
+where = "w"
+tolerance = "spread"
+kind = "greater_than"
+[[entry]]
+case = "hot"
+metric = "splash_fraction"
+than_case = "cold"
+unit = "1"
+where = "w"
+tolerance = "spread"
+kind = "less_than"
+"#,
+    )
+    .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -261,5 +325,44 @@ mod tests {
         assert_eq!(verdict(Kind::GreaterThan, 2.2, 2.1, 0.0), Some(true));
         assert_eq!(verdict(Kind::LessThan, 2.2, 2.1, 0.0), Some(false));
         assert_eq!(verdict(Kind::Estimate, 2.2, 2.1, 0.0), None);
+    }
+
+    /// A row whose case (or other case) has no run folder has no verdict; a folder
+    /// without the metric fails; counted rows need no run.
+    #[test]
+    fn rows_of_cases_not_run_have_no_verdict() {
+        let mut paper = fixture_paper();
+        let mut counted = paper.entry[0].clone();
+        (counted.case, counted.metric) = ("many".into(), "particles".into());
+        (counted.value, counted.level) = (Some(100.0), Some("paper".into()));
+        paper.entry.push(counted);
+        let get = |case: &str, _: &str, level: Option<&str>| match (case, level) {
+            ("hot", _) => Some(2.3),
+            ("many", Some("paper")) => Some(101.0),
+            _ => None,
+        };
+        // Only "hot" ran: its own row passes, the row against "cold" has no verdict.
+        let rows = compare_paper(&paper, &get, &|c| c == "hot");
+        let verdicts: Vec<_> = rows.iter().map(|c| (c.pass, c.not_run)).collect();
+        assert_eq!(
+            verdicts,
+            [
+                (Some(true), false),
+                (None, true),
+                (None, true),
+                (Some(true), false)
+            ]
+        );
+        // "cold" ran and left no metric (a failed run): the row fails.
+        let rows = compare_paper(&paper, &get, &|_| true);
+        assert_eq!((rows[1].pass, rows[1].not_run), (Some(false), false));
+        assert_eq!(
+            rows[3].verdict_on.as_deref(),
+            Some("the case file (splat check)")
+        );
+        // Nothing ran: both run rows have no verdict, the counted row still has one.
+        let rows = compare_paper(&paper, &get, &|_| false);
+        let verdicts: Vec<_> = rows.iter().map(|c| c.pass).collect();
+        assert_eq!(verdicts, [None, None, None, Some(true)]);
     }
 }

@@ -2,8 +2,8 @@
 //! (`../studies/*/points.csv`, as `splat sweep` writes them): per case and level, the
 //! mean, the sample standard deviation and the standard error of a metric over the points
 //! of one study that share Re, We, Ste and particle radius, the change of the mean from the next coarser
-//! level, and the seed's orderings read on the means. No verdict: the report's verdicts
-//! stay those of its single runs.
+//! level, and the seed's orderings read on the means. Where a study at the report's level
+//! holds the report's own run, its means give the verdict ([`judge_on_means`]).
 
 use std::path::Path;
 
@@ -13,8 +13,9 @@ use super::reference::{Kind, Paper};
 
 /// The metrics summarised over replicas (a metric a case does not have, the undercut fill
 /// of a flat surface, is passed over).
-pub const METRICS: [&str; 7] = [
+pub const METRICS: [&str; 8] = [
     "spread_factor",
+    "splat_diameter",
     "spread_factor_max",
     "splash_fraction",
     "outline_circularity",
@@ -47,6 +48,11 @@ pub struct ReplicaStat {
     /// mean / (the mean at the next coarser level with replicas of this case) − 1.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub change_from_coarser: Option<f64>,
+    /// At the report's level: whether one of the study's points is the report's run of the
+    /// case, bitwise in every metric both have (the same build and case file); only then
+    /// do its means give the report's verdicts ([`judge_on_means`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub holds_report_run: Option<bool>,
 }
 
 /// A seed ordering between two cases (`than_case`) read on the replica means.
@@ -153,6 +159,7 @@ pub fn replica_stats(studies: &Path, paper: &Paper) -> Vec<ReplicaStat> {
                     standard_error: sd / (v.len() as f64).sqrt(),
                     seed,
                     change_from_coarser: None,
+                    holds_report_run: None,
                 });
             }
         }
@@ -220,6 +227,102 @@ pub fn orders(stats: &[ReplicaStat], paper: &Paper) -> Vec<ReplicaOrder> {
         .collect()
 }
 
+/// Marks each statistic at `level` by whether its study holds the report's run of its case
+/// (`runs`, the report's metrics by case), bitwise ([`study_holds_run`]).
+pub fn mark_report_runs(
+    stats: &mut [ReplicaStat],
+    studies: &Path,
+    level: &str,
+    runs: &super::Runs,
+) {
+    for s in stats.iter_mut().filter(|s| s.level == level) {
+        let run = runs.get(&s.case);
+        s.holds_report_run =
+            Some(run.is_some_and(|m| study_holds_run(&studies.join(&s.study), level, m)));
+    }
+}
+
+/// Whether one point at `level` of the study in `dir` (its `points.csv`) has every
+/// [`METRICS`] value that `run` also has bitwise equal to the run's, `spread_factor`
+/// among them: the report's run, made by the same build from the same case.
+pub fn study_holds_run(
+    dir: &Path,
+    level: &str,
+    run: &std::collections::BTreeMap<String, f64>,
+) -> bool {
+    let Some((_, columns)) = level_points(&dir.join("points.csv"), level) else {
+        return false;
+    };
+    let points = columns.first().map_or(0, Vec::len);
+    (0..points).any(|k| {
+        let mut compared = false;
+        let same = METRICS.iter().zip(&columns).all(|(m, col)| {
+            match (col[k], run.get(*m)) {
+                (v, Some(&r)) if v.is_finite() && r.is_finite() => {
+                    compared |= *m == "spread_factor";
+                    v.to_bits() == r.to_bits()
+                }
+                // A metric one side lacks is not compared.
+                _ => true,
+            }
+        });
+        same && compared
+    })
+}
+
+/// Reads each comparison's verdict on the replica means at the report's `level` where the
+/// replicas hold the report's run of the row's case (and of the other case of an
+/// ordering): a value row compares the mean with the seed's value as the single run's
+/// value would be; an ordering passes only where it holds by [`RESOLVED_Z`] standard
+/// errors of the difference. The single run's verdict is kept in `single_run_pass`.
+pub fn judge_on_means(
+    comparisons: &mut [super::reference::Comparison],
+    stats: &[ReplicaStat],
+    orders: &[ReplicaOrder],
+    level: &str,
+) {
+    let find = |case: &str, metric: &str| {
+        stats
+            .iter()
+            .find(|s| s.level == level && s.case == case && s.metric == metric)
+            .filter(|s| s.holds_report_run == Some(true))
+    };
+    for c in comparisons.iter_mut().filter(|c| c.pass.is_some()) {
+        let Some(a) = find(&c.case, &c.metric) else {
+            continue;
+        };
+        let (pass, on) = match &c.than_case {
+            Some(than) => {
+                let Some(b) = find(than, &c.metric) else {
+                    continue;
+                };
+                let Some(o) = orders.iter().find(|o| {
+                    o.level == level
+                        && o.case == c.case
+                        && &o.than_case == than
+                        && o.metric == c.metric
+                }) else {
+                    continue;
+                };
+                (
+                    o.reading == "holds",
+                    format!("means of {} and {} runs", a.runs, b.runs),
+                )
+            }
+            None => {
+                let Some(r) = c.reference else { continue };
+                let Some(p) = super::reference::verdict(c.kind, a.mean, r, c.tolerance) else {
+                    continue;
+                };
+                (p, format!("mean of {} runs", a.runs))
+            }
+        };
+        c.single_run_pass = c.pass;
+        c.pass = Some(pass);
+        c.verdict_on = Some(on);
+    }
+}
+
 /// The stem of the `base` case file a study names.
 fn base_case(study: &Path) -> Option<String> {
     let text = std::fs::read_to_string(study).ok()?;
@@ -268,38 +371,7 @@ mod tests {
     use super::*;
 
     fn paper() -> Paper {
-        toml::from_str(
-            r#"
-[tolerances.spread]
-relative = 0.1
-reason = "r"
-[[entry]]
-case = "hot"
-metric = "spread_factor"
-value = 2.2
-unit = "1"
-where = "w"
-tolerance = "spread"
-kind = "equal"
-[[entry]]
-case = "hot"
-metric = "spread_factor"
-than_case = "cold"
-unit = "1"
-where = "w"
-tolerance = "spread"
-kind = "greater_than"
-[[entry]]
-case = "hot"
-metric = "splash_fraction"
-than_case = "cold"
-unit = "1"
-where = "w"
-tolerance = "spread"
-kind = "less_than"
-"#,
-        )
-        .unwrap()
+        super::super::reference::fixture_paper()
     }
 
     fn study(root: &Path, name: &str, base: &str, rows: &[(&str, f64, f64, f64)]) {
@@ -445,6 +517,89 @@ kind = "less_than"
         assert_eq!(orders(&stats, &flipped)[0].reading, "reversed");
         assert!(stats.iter().all(|s| s.level != "smoke"));
         assert!(replica_stats(&root.join("none"), &p).is_empty());
+        std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    /// The verdicts move to the means only where a study holds the report's run bitwise;
+    /// there a value row is judged on the mean, an ordering on z (the single run's
+    /// verdict kept), so a single run's pass can fail on the means.
+    #[test]
+    fn verdicts_read_on_means_only_where_the_study_holds_the_run() {
+        use super::super::reference::compare_paper;
+        let root = std::env::temp_dir().join(format!("splat-replica-v-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let rows = |xi: [f64; 3], splash: [f64; 3]| -> Vec<(&str, f64, f64, f64)> {
+            (0..3).map(|k| ("paper", 600.0, xi[k], splash[k])).collect()
+        };
+        study(
+            &root,
+            "a_cold",
+            "cold",
+            &rows([2.0, 2.1, 2.2], [0.05, 0.07, 0.06]),
+        );
+        study(
+            &root,
+            "b_hot",
+            "hot",
+            &rows([2.6, 2.7, 2.8], [0.04, 0.06, 0.05]),
+        );
+        let mut p = paper();
+        p.entry[0].value = Some(2.45);
+        let run = |xi: f64, splash: f64| {
+            [
+                ("spread_factor", xi),
+                ("splash_fraction", splash),
+                ("steps", 9.0),
+            ]
+            .map(|(k, v)| (k.to_string(), v))
+            .into_iter()
+            .collect::<std::collections::BTreeMap<_, _>>()
+        };
+        let judge = |cold_run: (f64, f64)| {
+            let runs: super::super::Runs = [
+                ("hot".to_string(), run(2.6, 0.04)),
+                ("cold".to_string(), run(cold_run.0, cold_run.1)),
+            ]
+            .into_iter()
+            .collect();
+            let mut stats = replica_stats(&root, &p);
+            mark_report_runs(&mut stats, &root, "paper", &runs);
+            let o = orders(&stats, &p);
+            let get = |c: &str, m: &str, _: Option<&str>| runs.get(c)?.get(m).copied();
+            let mut rows = compare_paper(&p, &get, &|_| true);
+            judge_on_means(&mut rows, &stats, &o, "paper");
+            (stats, rows)
+        };
+        // Both runs are points of their studies (hot p000, cold p002).
+        let (stats, rows) = judge((2.2, 0.06));
+        assert!(stats.iter().all(|s| s.holds_report_run == Some(true)));
+        let got: Vec<_> = rows
+            .iter()
+            .map(|c| (c.pass, c.single_run_pass, c.verdict_on.as_deref()))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                // 2.6 is within 10 % of 2.45, the mean 2.7 is not.
+                (Some(false), Some(true), Some("mean of 3 runs")),
+                // hot above cold: z = 7.3.
+                (Some(true), Some(true), Some("means of 3 and 3 runs")),
+                // 0.04 < 0.06 in the single runs; on the means not resolved (z = 1.2).
+                (Some(false), Some(true), Some("means of 3 and 3 runs")),
+            ]
+        );
+        // A cold run no point reproduces (another build): its orderings stay single-run.
+        let (stats, rows) = judge((2.2 + 1e-12, 0.06));
+        let cold = stats.iter().find(|s| s.case == "cold").unwrap();
+        assert_eq!(cold.holds_report_run, Some(false));
+        assert_eq!(rows[0].verdict_on.as_deref(), Some("mean of 3 runs"));
+        for c in &rows[1..] {
+            assert_eq!(
+                (c.pass, c.verdict_on.as_deref()),
+                (Some(true), None),
+                "{c:?}"
+            );
+        }
         std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -238,6 +238,7 @@ fn verdict(c: &Comparison) -> &'static str {
     match c.pass {
         Some(true) => "pass",
         Some(false) => "FAIL",
+        None if c.not_run => "not run",
         None => "-",
     }
 }
@@ -260,18 +261,39 @@ pub fn markdown(s: &Summary, paper: &Paper) -> String {
     let mut md = String::new();
     md.push_str("# splat reproduction of Bobzin et al. 2023\n\n");
     md.push_str(&format!(
-        "Commit `{}`, rendered on {}. Overall: **{}**.\n\n",
+        "Commit `{}`, rendered on {}. Overall: **{}**.{}\n\n",
         s.commit,
         s.machine,
-        if s.pass {
-            "every comparison passes"
-        } else {
-            "some comparisons fail"
-        }
+        match (s.pass, s.not_run.is_empty()) {
+            (false, _) => "some comparisons fail",
+            (true, true) => "every comparison passes",
+            (true, false) => "every comparison that ran passes",
+        },
+        not_run_sentence(s)
     ));
     md.push_str(&tables(s, paper, 4));
     md.push_str(&seed_section(s));
     md
+}
+
+/// " Not run here: ... (N rows, no verdict)." or nothing.
+fn not_run_sentence(s: &Summary) -> String {
+    let rows = s.comparisons.iter().filter(|c| c.not_run).count();
+    if rows == 0 {
+        return String::new();
+    }
+    let (rows, have) = if rows == 1 {
+        ("1 of the seed's rows has".to_string(), "it")
+    } else {
+        (format!("{rows} of the seed's rows have"), "them")
+    };
+    format!(
+        " Not run here, so {rows} no verdict: {} (run {have} with `splat reproduce --level {} \
+         --only {}`).",
+        s.not_run.join(", "),
+        s.level.as_deref().unwrap_or("LEVEL"),
+        s.not_run.join(",")
+    )
 }
 
 /// Each figure beside the seed's: its caption, the seed's statement, splat's numbers and the
@@ -299,17 +321,27 @@ pub fn tables(s: &Summary, paper: &Paper, sig: usize) -> String {
     let secs = |v: Option<f64>| v.map_or("missing".into(), |t| format!("{} s", num(t)));
     let mut md = String::new();
     md.push_str("## The seed's statements against splat\n\n");
-    md.push_str("Calibrated rows are the value a case key was fitted to; every other row is splat's prediction. The verdicts are single runs; where a replica study beside this folder holds the case at this level, \"on the replica means\" gives the mean ± standard error over its runs, or how the seed's ordering reads on the means (no verdict; see \"The scatter of a single run\").\n\n");
-    md.push_str("| case | metric | seed | splat | comparison | verdict | on the replica means | basis | unit | where in the seed |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("Calibrated rows are the value a case key was fitted to; every other row is splat's prediction. \"splat\" is this folder's single run. Where a replica study beside this folder holds the case at this level (\"The scatter of a single run\"), \"on the replica means\" gives the mean ± standard error over its runs, or how the seed's ordering reads on the means; when one of those runs is this folder's run, bitwise (the same build and case), the verdict is read on the means: a value as the single run's would be, an ordering passing only where it holds by at least two standard errors of the difference. Elsewhere the verdict is the single run's (\"verdict on\").\n\n");
+    md.push_str("| case | metric | seed | splat | comparison | verdict | verdict on | on the replica means | basis | unit | where in the seed |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for c in &s.comparisons {
+        // A case not run here has no value, rather than a missing one.
+        let value = |v: Option<f64>| match v {
+            None if c.not_run => "–".to_string(),
+            v => opt(v),
+        };
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             c.case,
             c.metric,
-            opt(c.reference),
-            opt(c.value),
+            value(c.reference),
+            value(c.value),
             kind(c),
             verdict(c),
+            match (&c.verdict_on, c.pass) {
+                (Some(on), _) => on.as_str(),
+                (None, Some(_)) => "single run",
+                (None, None) => "–",
+            },
             on_means(s, c, sig),
             c.calibrated_by
                 .as_ref()
@@ -399,10 +431,15 @@ fn on_means(s: &Summary, c: &Comparison, sig: usize) -> String {
         .find(|r| r.level == level && r.case == c.case && r.metric == c.metric)
         .map_or("–".into(), |r| {
             format!(
-                "{} ± {} ({} runs)",
+                "{} ± {} ({} runs{})",
                 num_sig(r.mean, sig),
                 num_sig(r.standard_error, sig),
-                r.runs
+                r.runs,
+                if r.holds_report_run == Some(false) {
+                    "; none is this folder's run"
+                } else {
+                    ""
+                }
             )
         })
 }
@@ -415,13 +452,14 @@ fn replica_section(s: &Summary, sig: usize) -> String {
     }
     let num = |v: f64| num_sig(v, sig);
     let mut md = String::from(
-        "\n## The scatter of a single run: replica studies\n\nThe verdicts above are single \
-         runs. Each replica study beside this folder (`../studies/`) runs one case at one \
-         level several times with the droplet shifted sideways by a few nanometres; the spread \
-         of its runs is the scatter of a single run. These rows read the seed's statements and \
-         the change from the coarser level on the means, and carry no verdict.\n\n\
-         | case | level | study | runs | metric | mean | standard deviation | standard error | seed | mean against the seed | from the coarser level |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+        "\n## The scatter of a single run: replica studies\n\nEach replica study beside this \
+         folder (`../studies/`) runs one case at one level several times with the droplet \
+         shifted sideways by a few nanometres; the spread of its runs is the scatter of a \
+         single run. These rows read the seed's statements and the change from the coarser \
+         level on the means. At this folder's level, a study one of whose runs is this \
+         folder's run (\"holds this run\") gives the verdicts above.\n\n\
+         | case | level | study | runs | metric | mean | standard deviation | standard error | seed | mean against the seed | from the coarser level | holds this run |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let pct = |v: f64| format!("{:+.1} %", 100.0 * v);
     for r in &s.replicas {
@@ -429,7 +467,7 @@ fn replica_section(s: &Summary, sig: usize) -> String {
             (num(v), pct(r.mean / v - 1.0))
         });
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {seed} | {off} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {seed} | {off} | {} | {} |\n",
             r.case,
             r.level,
             r.study,
@@ -438,7 +476,12 @@ fn replica_section(s: &Summary, sig: usize) -> String {
             num(r.mean),
             num(r.sd),
             num(r.standard_error),
-            r.change_from_coarser.map_or("–".into(), pct)
+            r.change_from_coarser.map_or("–".into(), pct),
+            match r.holds_report_run {
+                Some(true) => "yes",
+                Some(false) => "no",
+                None => "–",
+            }
         ));
     }
     if !s.replica_orders.is_empty() {
@@ -616,11 +659,11 @@ pub fn headline(reports: &[(&str, &serde_json::Value)]) -> String {
     for (level, _) in reports {
         md.push_str(&format!(" {level} |"));
     }
-    md.push_str(" verdict | basis |\n|---|---|---|");
+    md.push_str(" verdict | verdict on | basis |\n|---|---|---|");
     for _ in reports {
         md.push_str("---|");
     }
-    md.push_str("---|---|\n");
+    md.push_str("---|---|---|\n");
     for k in &order {
         let found: Vec<Option<Value>> = reports
             .iter()
@@ -662,7 +705,12 @@ pub fn headline(reports: &[(&str, &serde_json::Value)]) -> String {
         } else {
             "predicted"
         };
-        md.push_str(&format!(" {verdict} | {basis} |\n"));
+        let on = match (any["verdict_on"].as_str(), any["pass"].is_boolean()) {
+            (Some(on), _) => on,
+            (None, true) => "single run",
+            (None, false) => "–",
+        };
+        md.push_str(&format!(" {verdict} | {on} | {basis} |\n"));
     }
     md
 }
@@ -730,6 +778,7 @@ mod tests {
             standard_error: 0.0115,
             seed: Some(2.18),
             change_from_coarser: None,
+            holds_report_run: None,
         };
         let comparison = |than: Option<&str>, metric: &str| Comparison {
             case: "hot".into(),
@@ -743,6 +792,9 @@ mod tests {
                 Kind::Equal
             },
             pass: Some(true),
+            not_run: false,
+            verdict_on: None,
+            single_run_pass: None,
             unit: "1".into(),
             source: "s".into(),
             than_case: than.map(String::from),
@@ -771,6 +823,7 @@ mod tests {
             level: Some("paper".into()),
             figures: Vec::new(),
             seed_figures: Vec::new(),
+            not_run: Vec::new(),
             pass: true,
         };
         let xi = comparison(None, "spread_factor");
