@@ -1522,5 +1522,9 @@ fn rows_of_cases_left_out_read_not_run_and_failed_runs_fail() {
         md.contains("| buildup_20 | coating_porosity | 0 | – | > | not run |"),
         "{md}"
     );
+    assert!(
+        md.contains("**grit_wall failed to run**: the run failed"),
+        "{md}"
+    );
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -57,6 +57,10 @@ pub struct Summary {
     /// their rows have no verdict.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub not_run: Vec<String>,
+    /// The run folders here that a failed case left (`failed.txt`): (folder, its error's
+    /// first line).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub failed_runs: Vec<(String, String)>,
     /// Whether every comparison and verification that ran passed.
     pub pass: bool,
 }
@@ -181,6 +185,24 @@ fn runs(dir: &Path) -> Runs {
             out.insert(name, m);
         }
     }
+    out
+}
+
+/// The folders below `dir` (one level) holding a `failed.txt` from `splat reproduce`, in
+/// name order, with the first line of each error.
+fn failed_runs(dir: &Path) -> Vec<(String, String)> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<(String, String)> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter_map(|p| {
+            let text = std::fs::read_to_string(p.join(crate::reproduce::FAILED_FILE)).ok()?;
+            let name = p.file_name()?.to_string_lossy().into_owned();
+            Some((name, text.lines().next().unwrap_or("").trim().to_string()))
+        })
+        .collect();
+    out.sort();
     out
 }
 
@@ -318,6 +340,7 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         figures,
         seed_figures,
         not_run,
+        failed_runs: failed_runs(&opts.dir),
         pass,
     };
     write::documents(&opts.dir, &summary, &paper)?;

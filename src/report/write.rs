@@ -271,6 +271,9 @@ pub fn markdown(s: &Summary, paper: &Paper) -> String {
         },
         not_run_sentence(s)
     ));
+    for (case, error) in &s.failed_runs {
+        md.push_str(&format!("**{case} failed to run**: {error}\n\n"));
+    }
     md.push_str(&tables(s, paper, 4));
     md.push_str(&seed_section(s));
     md
@@ -824,6 +827,7 @@ mod tests {
             figures: Vec::new(),
             seed_figures: Vec::new(),
             not_run: Vec::new(),
+            failed_runs: Vec::new(),
             pass: true,
         };
         let xi = comparison(None, "spread_factor");
