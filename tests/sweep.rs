@@ -244,11 +244,14 @@ fn shipped_scatter_studies_validate() {
         for (suffix, level) in levels {
             let path = format!("cases/studies/scatter_{t}{suffix}.toml");
             let s = splat::sweep::load(Path::new(&path)).unwrap();
-            assert_eq!(
-                s.points.len(),
-                if suffix.is_empty() { 16 } else { 12 },
-                "{path}"
-            );
+            // 64 coarse shifts on the preheated substrates, where 16 did not resolve their
+            // spread factors' ordering; 16 on the others, 12 at paper.
+            let runs = match (suffix, t) {
+                ("", "300K" | "900K") => 64,
+                ("", _) => 16,
+                _ => 12,
+            };
+            assert_eq!(s.points.len(), runs, "{path}");
             assert!(s.points.iter().all(|p| p.level == level), "{path}");
             // A shift of the droplet is the only axis.
             assert!(
@@ -282,8 +285,12 @@ fn a_committed_study_folder_renders_from_its_shipped_study() {
     let o = report(&dir);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(dir.join("index.md")).unwrap();
+    let n = splat::sweep::load(Path::new("cases/studies/scatter_300K.toml"))
+        .unwrap()
+        .points
+        .len();
     assert!(
-        md.starts_with("# Study scatter_300K") && md.contains("16 of 16 points"),
+        md.starts_with("# Study scatter_300K") && md.contains(&format!("{n} of {n} points")),
         "{md}"
     );
     assert!(md.contains("## Replicas"), "{md}");
