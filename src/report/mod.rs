@@ -282,14 +282,10 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
     };
     // A case left out of this reproduction has no folder; a failed run leaves one.
     let ran = |case: &str| opts.dir.join(case).is_dir();
-    let comparisons = reference::compare_paper(&paper, &get, &ran);
+    let mut comparisons = reference::compare_paper(&paper, &get, &ran);
     let mut not_run: Vec<String> = Vec::new();
-    for e in paper
-        .entry
-        .iter()
-        .filter(|e| e.level.as_deref() != Some("paper"))
-    {
-        for case in std::iter::once(&e.case).chain(&e.than_case) {
+    for c in comparisons.iter().filter(|c| c.not_run) {
+        for case in std::iter::once(&c.case).chain(&c.than_case) {
             if !ran(case) && !not_run.contains(case) {
                 not_run.push(case.clone());
             }
@@ -303,15 +299,15 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
     let figures = write::figures(&opts.dir, &cases, &verification)?;
     let seed_figures = seed_figures::seed_figures(&opts.dir, &cases)?;
     let convergence = level_rows(&opts.dir);
+    let level = report_level(&opts.dir);
     let studies = opts.dir.parent().unwrap_or(Path::new("")).join("studies");
-    let replicas = report_level(&opts.dir).map_or_else(Vec::new, |level| {
+    let replicas = level.map_or_else(Vec::new, |level| {
         let mut stats = replicas::replica_stats(&studies, &paper);
         replicas::mark_report_runs(&mut stats, &studies, level, &cases);
         stats
     });
     let replica_orders = replicas::orders(&replicas, &paper);
-    let mut comparisons = comparisons;
-    if let Some(level) = report_level(&opts.dir) {
+    if let Some(level) = level {
         replicas::judge_on_means(&mut comparisons, &replicas, &replica_orders, level);
     }
     let levels = cases
@@ -336,7 +332,7 @@ pub fn render(opts: &ReportOptions) -> Result<Summary, String> {
         convergence,
         replicas,
         replica_orders,
-        level: report_level(&opts.dir).map(String::from),
+        level: level.map(String::from),
         figures,
         seed_figures,
         not_run,

@@ -182,11 +182,7 @@ pub fn replica_stats(studies: &Path, paper: &Paper) -> Vec<ReplicaStat> {
 /// The seed's orderings between two cases (`than_case` entries) at each level where both
 /// cases have replica statistics of the metric (the first study of each).
 pub fn orders(stats: &[ReplicaStat], paper: &Paper) -> Vec<ReplicaOrder> {
-    let find = |level: &str, case: &str, metric: &str| {
-        stats
-            .iter()
-            .find(|s| s.level == level && s.case == case && s.metric == metric)
-    };
+    let find = |level: &str, case: &str, metric: &str| stat_of(stats, level, case, metric);
     let pairs = super::LEVELS
         .iter()
         .flat_map(|l| paper.entry.iter().map(move |e| (*l, e)));
@@ -282,10 +278,7 @@ pub fn judge_on_means(
     level: &str,
 ) {
     let find = |case: &str, metric: &str| {
-        stats
-            .iter()
-            .find(|s| s.level == level && s.case == case && s.metric == metric)
-            .filter(|s| s.holds_report_run == Some(true))
+        stat_of(stats, level, case, metric).filter(|s| s.holds_report_run == Some(true))
     };
     for c in comparisons.iter_mut().filter(|c| c.pass.is_some()) {
         let Some(a) = find(&c.case, &c.metric) else {
@@ -296,12 +289,7 @@ pub fn judge_on_means(
                 let Some(b) = find(than, &c.metric) else {
                     continue;
                 };
-                let Some(o) = orders.iter().find(|o| {
-                    o.level == level
-                        && o.case == c.case
-                        && &o.than_case == than
-                        && o.metric == c.metric
-                }) else {
+                let Some(o) = order_of(orders, level, c) else {
                     continue;
                 };
                 (
@@ -321,6 +309,31 @@ pub fn judge_on_means(
         c.pass = Some(pass);
         c.verdict_on = Some(on);
     }
+}
+
+/// The statistic of `case`'s `metric` at `level`: the first study's (the one the orderings
+/// and the verdicts read).
+pub fn stat_of<'a>(
+    stats: &'a [ReplicaStat],
+    level: &str,
+    case: &str,
+    metric: &str,
+) -> Option<&'a ReplicaStat> {
+    stats
+        .iter()
+        .find(|s| s.level == level && s.case == case && s.metric == metric)
+}
+
+/// The ordering of a `than_case` comparison `c` read on the means at `level`.
+pub fn order_of<'a>(
+    orders: &'a [ReplicaOrder],
+    level: &str,
+    c: &super::reference::Comparison,
+) -> Option<&'a ReplicaOrder> {
+    let than = c.than_case.as_deref()?;
+    orders.iter().find(|o| {
+        o.level == level && o.case == c.case && o.than_case == than && o.metric == c.metric
+    })
 }
 
 /// The stem of the `base` case file a study names.

@@ -279,7 +279,8 @@ pub fn markdown(s: &Summary, paper: &Paper) -> String {
     md
 }
 
-/// " Not run here: ... (N rows, no verdict)." or nothing.
+/// " Not run here, so N of the seed's rows have no verdict: CASES (run them with ...)." or
+/// nothing when every case ran.
 fn not_run_sentence(s: &Summary) -> String {
     let rows = s.comparisons.iter().filter(|c| c.not_run).count();
     if rows == 0 {
@@ -420,31 +421,23 @@ fn on_means(s: &Summary, c: &Comparison, sig: usize) -> String {
     let Some(level) = s.level.as_deref() else {
         return "–".into();
     };
-    if let Some(than) = &c.than_case {
-        return s
-            .replica_orders
-            .iter()
-            .find(|o| {
-                o.level == level && o.case == c.case && &o.than_case == than && o.metric == c.metric
-            })
+    if c.than_case.is_some() {
+        return super::replicas::order_of(&s.replica_orders, level, c)
             .map_or("–".into(), |o| format!("{} (z = {:.1})", o.reading, o.z));
     }
-    s.replicas
-        .iter()
-        .find(|r| r.level == level && r.case == c.case && r.metric == c.metric)
-        .map_or("–".into(), |r| {
-            format!(
-                "{} ± {} ({} runs{})",
-                num_sig(r.mean, sig),
-                num_sig(r.standard_error, sig),
-                r.runs,
-                if r.holds_report_run == Some(false) {
-                    "; none is this folder's run"
-                } else {
-                    ""
-                }
-            )
-        })
+    super::replicas::stat_of(&s.replicas, level, &c.case, &c.metric).map_or("–".into(), |r| {
+        format!(
+            "{} ± {} ({} runs{})",
+            num_sig(r.mean, sig),
+            num_sig(r.standard_error, sig),
+            r.runs,
+            if r.holds_report_run == Some(false) {
+                "; none is this folder's run"
+            } else {
+                ""
+            }
+        )
+    })
 }
 
 /// The replica studies' scatter and the seed's orderings on their means; empty without
